@@ -6,6 +6,7 @@ the independent CONTACT solutions of /work/shared/reference (README there), with
 those rows (the figures are in docs/kvm.md; the held-out set is of the same kind).
 """
 import csv
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -20,6 +21,7 @@ from mkpyaw_ros.geometry.regions import plane_gap_error
 from mkpyaw_ros.geometry.track import TrackSetup, WheelsetPose, WheelsetSetup
 from mkpyaw_ros.hertz import hertz
 from mkpyaw_ros.kvm.wheelrail import solve_wheel as kvm_one_plane
+from mkpyaw_ros.profiles import load_rail, load_wheel
 from mkpyaw_ros.results import ContactStatus, track_normal
 
 
@@ -222,10 +224,11 @@ def solve_case(cg, Y, yaw, placement):
 
 
 def test_single_patch_rows_agree_with_contact(mbench, reference):
-    # measured on P1_right (15 rows, C2 profiles, CONTACT's rule): force -0.38 ... +0.73 %, p_max -2.6 ...
-    # +0.14 %, area -0.7 ... +1.1 % (each patch in the plane at its weighted reference angle; with the plane
-    # at the locus minimum, the former default: force |e| <= 0.92 %, p_max -3.3 ... +0.4 %); CONTACT's reported
-    # reference angles are reproduced to 0.0007 rad (Y = 0: 0.0352, where the minimum has 0.0243 rad).
+    # measured on P1_right (15 rows, the MBench files interpolated as index.json says, CONTACT's rule): force
+    # -0.31 ... +0.03 %, p_max -0.93 ... +0.07 %, area -0.57 ... +0.05 % (with the point-data smoothing of 2 mm:
+    # force -0.38 ... +0.73 %, p_max -2.6 ... +0.14 %; with the plane at the locus minimum, the former default:
+    # force |e| <= 0.92 %); CONTACT's reported reference angles are reproduced to 0.0016 rad (Y = 0: 0.0352,
+    # where the minimum has 0.0243 rad).
     # Asserted: issue 9's targets
     for (st, Y, yaw), refs in reference.items():
         if st != "P1_right":
@@ -247,10 +250,12 @@ def test_two_point_transition_at_yaw_002_has_contacts_shape(mbench, reference):
     # and 6.465-6.475 with the root angle unturned (its zones there would have to be > 12 mm apart; ours are
     # 5.1, 6.2, 7.6 mm apart: docs/kvm.md, "CONTACT's patch rule").  Compared (README: the shape, not rows):
     # where the total falls through the level halfway between the transition's peak and the flank-alone
-    # plateau, to the reference's own step (measured 6.45887 against CONTACT's 6.45885); the total on every row
-    # (measured -4.1 ... +3.3 %); the combined rows (area -1.1 ... +0.8 %; p_max -13.4, -3.9, -0.2 %: the
-    # sub-patch peak at 6.435); the flank-alone rows with the issue's per-patch targets (force -1.7 %,
-    # p_max +0.3 ... +1.0 %, area -1.5 ... -1.1 %).
+    # plateau, to the reference's own step (measured 6.45854 against CONTACT's 6.45867); the total on every row
+    # (measured -4.5 ... +1.6 %: -4.5 % at 6.455, where the total falls by 15 kN per 0.01 mm, i.e. a shift of
+    # ~1 um); the combined rows (area -1.7 ... +0.6 %; p_max -13.9, -3.1, -4.1 %: the sub-patch peak at 6.435);
+    # the flank-alone rows with the issue's per-patch targets (force -1.3 ... -1.1 %, p_max -0.5 ... -0.3 %,
+    # area -1.1 ... -0.7 %).  Profiles: the MBench files interpolated (index.json "fit", as CONTACT's own
+    # MBench input, SMOOTH 0).
     rows = sorted((Y, refs) for (st, Y, _), refs in reference.items() if st == "P2R_right")
     ys = [Y for Y, _ in rows]
     ours = {Y: solve_case(mbench, Y, 0.02, refs[0]["placement"]) for Y, refs in rows}
@@ -266,7 +271,7 @@ def test_two_point_transition_at_yaw_002_has_contacts_shape(mbench, reference):
     assert fall(n_ours) == pytest.approx(fall(n_ref), abs=min(np.diff(ys)))
     for (Y, refs), nr in zip(rows, n_ref):
         res = ours[Y]
-        assert res.normal_force_N == pytest.approx(nr, rel=0.045), Y
+        assert res.normal_force_N == pytest.approx(nr, rel=0.05), Y
         if len(refs) == 1 and abs(float(refs[0]["contact_angle_rad"])) < 1.0:      # CONTACT's combined patch
             (p,), (r,) = res.patches, refs
             assert abs(p.contact_angle_rad) == pytest.approx(abs(float(r["contact_angle_rad"])), abs=0.01), Y
@@ -317,11 +322,13 @@ def test_combination_follows_the_distance_and_the_angle(mbench):
 def test_prescribed_load_rows_agree_with_contact_patch_by_patch(mbench, reference):
     # F2R_right (yaw 0.05, 80 kN vertical): CONTACT combines tread and root into one patch and turns it and
     # the flange patch toward each other (8-12 mm apart: 0.18-1.11 rad where the surfaces are at 0.19-0.31 and
-    # 0.53-1.13 rad).  Our rule, read from CONTACT's source, gives the same patches.  Measured on the 8 rows:
-    # total -0.04 ... +0.003 %; reference angles within 0.0011 rad; tread + root patch force +0.15 ... +0.31 %,
-    # p_max -1.9 ... +0.7 %, area +0.1 ... +0.6 %; flange patch force -1.5 ... -0.2 %, area -2.4 ... +0.1 %,
-    # p_max -5.7 ... -2.6 % (the issue's 5 % missed at Y = 5.638 and 5.658 by 0.7 and 0.2 points; the flank's
-    # p_max was as low with the former rule: it does not come from the planes).  The vertical SUM meets the load.
+    # 0.53-1.13 rad).  Our rule, read from CONTACT's source, gives the same patches.  Measured on the 8 rows
+    # (the MBench files interpolated, index.json "fit", as in CONTACT's own MBench input: SMOOTH 0):
+    # total -0.11 ... -0.01 %; reference angles within 0.0015 rad; tread + root patch force +0.02 ... +0.22 %,
+    # p_max -1.4 ... +0.1 %, area -0.2 ... +0.4 %; flange patch force -1.2 ... -0.2 %, area -0.9 ... +1.6 %,
+    # p_max -2.0 ... -0.8 %.  With the 2 mm point-data smoothing of these design samples the flange's p_max was
+    # -5.7 ... -2.6 % (the smoothing rounds the flange's curvature; asserted below).  The vertical SUM meets
+    # the load.
     for (st, Y, yaw), refs in sorted(reference.items()):
         if st != "F2R_right":
             continue
@@ -336,7 +343,16 @@ def test_prescribed_load_rows_agree_with_contact_patch_by_patch(mbench, referenc
             assert abs(p.contact_angle_rad) == pytest.approx(abs(float(r["contact_angle_rad"])), abs=0.002), Y
             assert p.normal_force_N == pytest.approx(float(r["normal_force_N"]), rel=0.03), Y
             assert p.area_mm2 == pytest.approx(float(r["area_mm2"]), rel=0.05), Y
-            assert p.max_pressure_MPa == pytest.approx(float(r["max_pressure_MPa"]), rel=0.05 if k == 0 else 0.06), Y
+            assert p.max_pressure_MPa == pytest.approx(float(r["max_pressure_MPa"]), rel=0.03), Y
+    # why the design files are not smoothed: the 2 mm smoothing lowers the flange's p_max by a few %
+    (st, Y, yaw), refs = min((k, v) for k, v in reference.items() if k[0] == "F2R_right")
+    w = dataclasses.replace(load_wheel("S1002_MBench_v3_wheel"), fit="smooth", smoothing_mm=None)
+    r = dataclasses.replace(load_rail("UIC60_MBench_v3_rail_canted1in40"), fit="smooth", smoothing_mm=None)
+    smoothed = ContactGeometry(w, w, r, r, mbench.track, mbench.wheelset)
+    res = solve_case(smoothed, Y, yaw, refs[0]["placement"])
+    flange = max(res.patches, key=lambda p: abs(p.contact_angle_rad))
+    ref_flange = max(refs, key=lambda r: abs(float(r["contact_angle_rad"])))
+    assert flange.max_pressure_MPa / float(ref_flange["max_pressure_MPa"]) - 1 < -0.04, Y
 
 
 def test_regions_survive_pickling_and_one_point_wheels_are_their_own_region(mbench):

@@ -100,11 +100,14 @@ def test_curvature_is_continuous_and_polyline_has_none():
 # --- which data are point data -----------------------------------------------------------------
 
 def test_files_are_point_data_arrays_are_exact(tmp_path):
-    for stem in ("S1002_MBench_v3_wheel", "measured_wheel_Car7216"):
-        w = load_wheel(stem)
-        assert w.fit == "smooth" and w.smoothing_mm == DEFAULT_SMOOTHING_MM
-    r = load_rail("UIC60_MBench_v3_rail_canted1in40")
-    assert r.fit == "smooth" and r.inclination_rad == pytest.approx(math.atan(1 / 40))
+    w = load_wheel("measured_wheel_Car7216")  # a measurement: smoothed
+    assert w.fit == "smooth" and w.smoothing_mm == DEFAULT_SMOOTHING_MM
+    # exact samples of a design definition (index.json "fit"): interpolated through every point
+    for p in (load_wheel("S1002_MBench_v3_wheel"), load_rail("UIC60_MBench_v3_rail_canted1in40")):
+        assert p.fit == "interpolate" and p.smoothing_mm is None
+        x, v = (p.s_mm, p.dr_mm) if isinstance(p, WheelProfile) else (p.y_mm, p.z_mm)
+        assert np.abs((p.dr(x) if isinstance(p, WheelProfile) else p.z(x)) - v).max() < 1e-9
+    assert load_rail("UIC60_MBench_v3_rail_canted1in40").inclination_rad == pytest.approx(math.atan(1 / 40))
     assert WheelProfile([0, 1, 2, 3], [0, 1, 4, 9], "arr").fit == "interpolate"
     assert load_wheel("S1002-hollow-0.33").fit == "interpolate" and load_rail("60E1").canted(0.025).fit == "interpolate"
     p = tmp_path / "w.csv"
@@ -134,7 +137,7 @@ def test_default_smoothing_keeps_the_running_band_of_every_shipped_file():
     worst = {}
     for stem, ent in shipped_index().items():
         p = load_wheel(stem) if ent["kind"] == "wheel" else load_rail(stem)
-        assert p.fit == "smooth", stem
+        assert p.fit == ent.get("fit", "smooth"), stem
         x, v = (p.s_mm, p.dr_mm) if ent["kind"] == "wheel" else (p.y_mm, p.z_mm)
         band = np.abs(x) < 30.0 if ent["kind"] == "wheel" else np.abs(x - p.top_y_mm) < 20.0
         worst[stem] = float(np.abs((p.dr(x[band]) if ent["kind"] == "wheel" else p.z(x[band])) - v[band]).max())

@@ -1,7 +1,9 @@
 """The profiles shipped in config/profiles: where they are, their index, their loaders.
 
 ``index.json`` names, per file stem, the kind, the file, the declared conventions of the FILE
-(arguments of ``read_wheel`` / ``read_rail``), source and licence (config/profiles/README.md).
+(arguments of ``read_wheel`` / ``read_rail``), the representation ``fit`` where it is not the point-data
+default ``"smooth"`` (``"interpolate"``: exact samples of a design definition), source and licence
+(config/profiles/README.md).
 ``registry`` registers every entry under its stem (docs/profiles.md).
 """
 from __future__ import annotations
@@ -39,7 +41,7 @@ def profile_dir() -> Path:
 
 
 def shipped_index() -> dict:
-    """The index of shipped profiles: {stem: {"kind", "file", "conventions", "source", "licence"}}."""
+    """The index of shipped profiles: {stem: {"kind", "file", "conventions", "source", "licence"[, "fit"]}}."""
     idx = profile_dir() / "index.json"
     if not idx.is_file():
         return {}
@@ -64,6 +66,8 @@ def shipped_factories() -> tuple[dict[str, Callable[[], WheelProfile]], dict[str
         conv = dict(ent.get("conventions", {}))
         if conv.get("lateral_range_mm") is not None:
             conv["lateral_range_mm"] = tuple(conv["lateral_range_mm"])
+        if "fit" in ent:  # the representation: "interpolate" for exact samples of a design definition
+            conv["fit"] = ent["fit"]
         prov = (f"{ent.get('source', '')} ({ent.get('licence', 'licence unknown')}); "
                 f"shipped as config/profiles/{ent['file']}")
         if ent["kind"] == "wheel":
