@@ -7,6 +7,9 @@ mkpyaw_contact_node:
     wheelsets:
       ids: [ws1, ws2, ws3, ws4]             # one PoseStamped input and one set of outputs per id
       pose_topics: [mkpyaw/ws1/pose, mkpyaw/ws2/pose, mkpyaw/ws3/pose, mkpyaw/ws4/pose]   # relative: follow __ns
+    vehicle:
+      pose_topic: mkpyaw/vehicle/poses      # geometry_msgs/PoseArray, one pose per wheelset in ids order (one
+                                            #   vehicle step) -> ONE VehicleContact on <ns>/vehicle/contact; "" = off
     output_namespace: mkpyaw                # relative (follows __ns); outputs: <ns>/<id>/contact, <ns>/<id>/wrench/{left,right}, <ns>/<id>/markers
     frame_id: track                         # REP 103 track frame (x forward, y left, z up): expected input frame_id
     model: mkp-yaw-3d                       # mkp-yaw-3d (most accurate) | mkp-yaw (published) | mkp | kp | hertz

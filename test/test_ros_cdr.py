@@ -150,3 +150,65 @@ def test_node_hot_path_in_process_equals_the_engine_and_throttles_markers() -> N
         node.destroy_node()
     finally:
         rclpy.try_shutdown(context=ctx)
+
+
+def _pose_array(frame: str, n: int, sec: int = 7, nsec: int = 89):
+    from geometry_msgs.msg import Pose, PoseArray
+
+    m = PoseArray()
+    m.header.frame_id, m.header.stamp.sec, m.header.stamp.nanosec = frame, sec, nsec
+    for k in range(n):
+        p = Pose()
+        p.position.x, p.position.y, p.position.z = 0.5 * k, -1e-3 * k, 2e-4
+        p.orientation.z, p.orientation.w = 0.01 * k, math.sqrt(1 - 1e-4 * k * k)
+        m.poses.append(p)
+    return m
+
+
+@pytest.mark.parametrize("frame", ["", "t", "track", "abcdefg"])
+@pytest.mark.parametrize("n", [0, 1, 4])
+def test_pose_array_decode_equals_rclpy(frame: str, n: int) -> None:
+    m = _pose_array(frame, n)
+    data = serialize(m)
+    hend, sec, nsec, poses = cdr.decode_pose_array(data)
+    assert (sec, nsec) == (7, 89) and data[16:hend - 1].decode() == frame and len(poses) == n
+    for v, p in zip(poses, m.poses):
+        a, o = p.position, p.orientation
+        assert v == (a.x, a.y, a.z, o.x, o.y, o.z, o.w)
+
+
+def test_malformed_pose_array_is_an_error_not_a_crash() -> None:
+    data = serialize(_pose_array("track", 2))
+    hend = cdr.header_end(data)
+    huge = bytearray(data)
+    huge[hend + (-hend % 4):hend + (-hend % 4) + 4] = (10**6).to_bytes(4, "little")   # a pose count far too large
+    for bad in (b"", data[:12], data[:hend], data[:-8], bytes(huge), b"\x00\x00" + data[2:]):
+        with pytest.raises(cdr.CdrError):
+            cdr.decode_pose_array(bad)
+
+
+@pytest.mark.parametrize("frame", ["", "t", "tr", "trk", "track", "abcdefg"])
+def test_vehicle_contact_of_elements_at_every_offset_equals_rclpy(frame: str) -> None:
+    """VehicleContact = head + WheelsetContact elements, each encoded at its own offset (the padding inside an
+    element depends on where it starts: CDR alignment is relative to the payload start)."""
+    from mkpyaw_interfaces.msg import VehicleContact
+
+    data = serialize(_pose_array(frame, 3))
+    header = data[:cdr.header_end(data)]
+    wheels = [(_wheel("left", 1, "x"), _wheel("right", 0)), (_wheel("left", 0, "ab"), _wheel("right", 3)),
+              (_wheel("left", 2), _wheel("right", 1, "flange"))]
+    head, at = cdr.vehicle_contact_head(header, 2**33 + 1, len(wheels))
+    buf = bytearray(head)
+    for k, (lw, rw) in enumerate(wheels):
+        buf += b"\x00" * (-len(buf) % 4)
+        buf += cdr.wheelset_contact_at(len(buf), header[4:], f"ws{k}".encode(), b"mkp-yaw-3d", b"penetration",
+                                       10 + k, lw, rw)
+    ref = VehicleContact(header=_pose_array(frame, 0).header, computation_time=0.0, sequence=2**33 + 1)
+    for k, (lw, rw) in enumerate(wheels):
+        ref.wheelsets.append(WheelsetContact(header=ref.header, wheelset_id=f"ws{k}", model="mkp-yaw-3d",
+                                             mode="penetration", computation_time=0.0, sequence=10 + k,
+                                             left=_wheel_msg(lw), right=_wheel_msg(rw)))
+    assert deserialize(bytes(buf), VehicleContact) == ref
+    assert len(buf) == len(serialize(ref))     # (rclpy leaves its padding bytes unset: lengths, not bytes)
+    cdr.set_computation_time(buf, at, 0.0)
+    assert deserialize(bytes(buf), VehicleContact).computation_time > 0.0

@@ -11,7 +11,7 @@ find_package(rosidl_default_generators REQUIRED)
 find_package(std_msgs REQUIRED)
 find_package(geometry_msgs REQUIRED)
 
-set(_msgs ContactPatch WheelContact WheelsetContact)
+set(_msgs ContactPatch WheelContact WheelsetContact VehicleContact)
 if(NOT MKPYAW_MSG_ROOT)
   if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/msg/WheelsetContact.msg")
     set(MKPYAW_MSG_ROOT "${CMAKE_CURRENT_SOURCE_DIR}")

@@ -3,7 +3,9 @@
 Pipeline (``mkpyaw kvm-batch``):
 1. ``session_cases(session)``: the node's configuration and exact profiles from the recording
    (``ReplaySetup``), and one ``Case`` per recorded result message (mkpyaw_interfaces/WheelsetContact)
-   with the input pose it answered (the PoseStamped of the same wheelset with the same header stamp).
+   with the input pose it answered (the PoseStamped of the same wheelset with the same header stamp);
+   a VehicleContact (the vehicle topics, docs/ros.md) gives one ``Case`` per contained WheelsetContact,
+   its pose the wheelset's entry of the PoseArray with that stamp.
 2. ``compute_case(case)`` (runs in the executor's workers): the ContactGeometry is rebuilt from the
    setup once per process; the pose is converted exactly as the node does (``ros.convert.pose_from_ros``,
    rclpy-free); both wheels are solved with KVM in the node's mode (``penetration``: the approach of
@@ -33,12 +35,12 @@ from typing import Any, Optional
 
 
 from ..results import ContactStatus, WheelContactResult
-from ..session.reader import RESULT_TYPE, Session, SessionError
+from ..session.reader import RESULT_TYPE, VEHICLE_RESULT_TYPE, Session, SessionError
 from ..errors import MkpyawError
 from . import BatchError
 from .compare import overlaps, pressure_fields
 
-__all__ = ["ReplaySetup", "Case", "session_cases", "compute_case", "case_rows", "kvm_message",
+__all__ = ["ReplaySetup", "Case", "session_cases", "compute_case", "case_rows", "kvm_message", "kvm_messages",
            "DEFAULT_KVM_OPTIONS", "pressure_fields"]
 
 #: KVM options of the batch run (kvm.wheelrail.solve_wheel): element size 0.2 mm (the paper's Delta x_e).
@@ -95,6 +97,7 @@ class Case:
     # per side: (side, status, approach_m, normal_force_N, max_pressure_Pa, n_patches)
     frame_id: str = ""
     sequence: int = 0
+    vehicle_sequence: int = -1   # >= 0: an element of the VehicleContact with this sequence (on ``topic``)
 
     def cache_content(self) -> tuple:
         """What determines ``compute_case``'s numbers (the executor's cache key).
@@ -196,10 +199,13 @@ def session_cases(session: Session, *, kvm_options: Optional[dict[str, Any]] = N
     # input poses per wheelset: its pose topic and the poses of its ~/compute_contact requests
     # (``service_pose``), of every config version; names as recorded (absolute)
     topics_of: dict[str, set[str]] = {}
+    vehicle_inputs: dict[str, list[str]] = {}   # PoseArray topic -> the wheelset ids of its poses
     for cfg in cfgs:
         outs = output_topics(cfg)
         for ws, topic in zip(cfg.wheelset_ids, cfg.pose_topics):
             topics_of.setdefault(ws, set()).update("/" + t.lstrip("/") for t in (topic, outs[ws]["service_pose"]))
+        if cfg.vehicle_pose_topic:
+            vehicle_inputs["/" + cfg.vehicle_pose_topic.lstrip("/")] = list(cfg.wheelset_ids)
     # stamp -> [(log time, pose), ...]: a stamp can repeat (a looped playback); a result is matched to
     # the latest pose with its stamp received before it
     poses: dict[str, dict[int, list[tuple[int, tuple]]]] = {}
@@ -219,30 +225,51 @@ def session_cases(session: Session, *, kvm_options: Optional[dict[str, Any]] = N
                 table.setdefault(_stamp_ns(p.header), []).append(
                     (m.log_time_ns, ((float(pos.x), float(pos.y), float(pos.z)),
                                      (float(q.x), float(q.y), float(q.z), float(q.w)))))
-        for entries in table.values():   # two topics: keep each stamp's poses in receipt order
-            entries.sort(key=lambda e: e[0])
         poses[ws] = table
-    result_topics = [t for t in session.topics(RESULT_TYPE) if not t.startswith("/kvm/")]
+    for topic, ids in vehicle_inputs.items():   # a PoseArray: pose k is wheelset ids[k]'s
+        if topic not in session.channels:
+            continue
+        for m in session.iter_messages([topic]):
+            try:
+                arr = session.decode(m)
+            except SessionError:
+                malformed += 1
+                continue
+            if len(arr.poses) != len(ids):   # answered INVALID_INPUT for every wheelset: no case matches it
+                continue
+            for ws, p in zip(ids, arr.poses):
+                pos, q = p.position, p.orientation
+                poses.setdefault(ws, {}).setdefault(_stamp_ns(arr.header), []).append(
+                    (m.log_time_ns, ((float(pos.x), float(pos.y), float(pos.z)),
+                                     (float(q.x), float(q.y), float(q.z), float(q.w)))))
+    for table in poses.values():   # several topics: keep each stamp's poses in receipt order
+        for entries in table.values():
+            entries.sort(key=lambda e: e[0])
+    result_topics = [t for t in session.topics(RESULT_TYPE) + session.topics(VEHICLE_RESULT_TYPE)
+                     if not t.startswith("/kvm/")]
     cases: list[Case] = []
     unmatched = 0
     for m in session.iter_messages(result_topics):
-        r = session.decode(m)
-        ws = str(r.wheelset_id)
-        stamp = _stamp_ns(r.header)
-        cands = poses.get(ws, {}).get(stamp)
-        if not cands:
-            unmatched += 1
-            continue
-        before = [c for c in cands if c[0] <= m.log_time_ns]
-        pose = (before[-1] if before else cands[0])[1]
-        setup = setups[max(0, bisect.bisect_right(times, m.log_time_ns) - 1)]
-        rec = tuple((side, int(w.status), float(w.approach), float(w.normal_force), float(w.max_pressure),
-                     len(w.patches)) for side, w in (("left", r.left), ("right", r.right)))
-        cases.append(Case(setup=setup, session=str(session.path), topic=m.topic, index=len(cases),
-                          wheelset_id=ws, stamp_ns=stamp, log_time_ns=m.log_time_ns, position_m=pose[0],
-                          quaternion_xyzw=pose[1], model=str(r.model), mode=str(r.mode),
-                          node_time_s=float(r.computation_time), recorded=rec,
-                          frame_id=str(r.header.frame_id), sequence=int(r.sequence)))
+        msg = session.decode(m)
+        vehicle = session.channels[m.topic].schema_name == VEHICLE_RESULT_TYPE
+        for r in (msg.wheelsets if vehicle else (msg,)):
+            ws = str(r.wheelset_id)
+            stamp = _stamp_ns(r.header)
+            cands = poses.get(ws, {}).get(stamp)
+            if not cands:
+                unmatched += 1
+                continue
+            before = [c for c in cands if c[0] <= m.log_time_ns]
+            pose = (before[-1] if before else cands[0])[1]
+            setup = setups[max(0, bisect.bisect_right(times, m.log_time_ns) - 1)]
+            rec = tuple((side, int(w.status), float(w.approach), float(w.normal_force), float(w.max_pressure),
+                         len(w.patches)) for side, w in (("left", r.left), ("right", r.right)))
+            cases.append(Case(setup=setup, session=str(session.path), topic=m.topic, index=len(cases),
+                              wheelset_id=ws, stamp_ns=stamp, log_time_ns=m.log_time_ns, position_m=pose[0],
+                              quaternion_xyzw=pose[1], model=str(r.model), mode=str(r.mode),
+                              node_time_s=float(r.computation_time), recorded=rec,
+                              frame_id=str(r.header.frame_id), sequence=int(r.sequence),
+                              vehicle_sequence=int(msg.sequence) if vehicle else -1))
     if malformed:
         session.warnings.append(f"{session.path.name}: {malformed} undecodable input pose message(s) skipped "
                                 "(recorded as sent; the node answered them INVALID_INPUT)")
@@ -441,6 +468,31 @@ def kvm_message(case: Case, result: dict[str, Any]) -> dict[str, Any]:
             "left": cdr.wheel_dict(result["kvm_si"]["left"]), "right": cdr.wheel_dict(result["kvm_si"]["right"])}
 
 
+def kvm_messages(cases: list[Case], results: list[dict[str, Any]]) -> list[tuple[str, int, int, dict[str, Any]]]:
+    """The KVM results as messages of the recorded result topics (``mcapout.write_kvm_mcap``):
+    (topic, log_time_ns, publish_time_ns, message) with a WheelsetContact per wheelset-topic case and ONE
+    VehicleContact per recorded vehicle step (its cases' ``kvm_message`` as ``wheelsets``, sequence of the
+    original, computation_time the sum of the KVM times)."""
+    out: list[tuple[str, int, int, dict[str, Any]]] = []
+    step: Optional[tuple[str, int, int]] = None
+    for c, r in zip(cases, results):
+        m = kvm_message(c, r)
+        if c.vehicle_sequence < 0:
+            out.append((c.topic, c.log_time_ns, c.stamp_ns, m))
+            step = None
+            continue
+        key = (c.topic, c.log_time_ns, c.vehicle_sequence)
+        if key != step:   # the first kept wheelset of a new vehicle step
+            step = key
+            out.append((c.topic, c.log_time_ns, c.stamp_ns,
+                        {"header": m["header"], "computation_time": 0.0, "sequence": c.vehicle_sequence,
+                         "wheelsets": []}))
+        v = out[-1][3]
+        v["wheelsets"].append(m)
+        v["computation_time"] += m["computation_time"]
+    return out
+
+
 # ------------------------------------------------------------------------------------------------
 # the whole batch: sessions -> executor -> CSV, MCAP, HTML
 
@@ -576,7 +628,7 @@ def run_kvm_batch(paths: list[Any], out_dir: Any, executor: Any = None, *, kvm_o
         by_case = dict(zip((id(c) for c in all_cases), results))
         used: set[str] = set()
         for s, cases in sessions:
-            msgs = [(c.topic, c.log_time_ns, c.stamp_ns, kvm_message(c, by_case[id(c)])) for c in cases]
+            msgs = kvm_messages(cases, [by_case[id(c)] for c in cases])
             stem, k = Path(s.path).stem, 1
             name = f"{stem}.kvm.mcap"
             while name in used:  # two sessions with the same file name from different directories

@@ -37,6 +37,7 @@ PROFILE_KEYS = ("wheel_left", "wheel_right", "rail_left", "rail_right")
 #: Default configuration (the content of config/contact_node.yaml).
 DEFAULTS: dict[str, Any] = {
     "wheelsets": {"ids": ["ws1"], "pose_topics": []},   # [] -> mkpyaw/<id>/pose (relative: follows __ns)
+    "vehicle": {"pose_topic": "mkpyaw/vehicle/poses"},  # PoseArray of every wheelset per step; "" = off
     "output_namespace": "mkpyaw",    # relative: resolved in the node's namespace
     "frame_id": "track",
     "model": "mkp-yaw-3d",
@@ -63,7 +64,8 @@ DEFAULTS: dict[str, Any] = {
 }
 
 #: Parameters that only take effect at start-up (topics, QoS): a runtime change is rejected.
-STARTUP_ONLY = ("geometry", "table.cache_dir", "wheelsets.ids", "wheelsets.pose_topics", "output_namespace",
+STARTUP_ONLY = ("geometry", "table.cache_dir", "wheelsets.ids", "wheelsets.pose_topics", "vehicle.pose_topic",
+                "output_namespace",
                 "qos.reliability", "qos.durability", "qos.history", "qos.depth", "publish.wrench", "publish.markers",
                 "record_path", "record_mode", "workers")
 
@@ -102,6 +104,9 @@ NUMERIC: dict[str, tuple[str, float, float, bool]] = {
 DESCRIPTIONS: dict[str, str] = {
     "wheelsets.ids": "wheelset names: one pose input and one set of outputs each (start-up only)",
     "wheelsets.pose_topics": "PoseStamped input per wheelset; [] = mkpyaw/<id>/pose, relative to the node namespace",
+    "vehicle.pose_topic": "geometry_msgs/PoseArray input, one pose per wheelset in wheelsets.ids order, answered "
+                          "by ONE VehicleContact on <ns>/vehicle/contact; \"\" = off; relative to the node "
+                          "namespace (start-up only)",
     "output_namespace": "outputs <ns>/<id>/contact, .../wrench/{left,right}; relative = in the node namespace",
     "frame_id": "expected frame_id of the input poses (REP 103 track frame); others: warning + diagnostics",
     "model": "contact model: " + " | ".join(MODEL_NAMES),
@@ -260,6 +265,7 @@ class NodeConfig:
     raw: dict[str, Any]
     wheelset_ids: list[str]
     pose_topics: list[str]
+    vehicle_pose_topic: str   # the PoseArray input of the vehicle step ("" = off; docs/ros.md "Vehicle topics")
     model: str
     mode: str
     fixed_approach_mm: float
@@ -298,6 +304,13 @@ class NodeConfig:
         topics = [t if t else f"mkpyaw/{i}/pose" for i, t in zip(ids, topics or [""] * len(ids))]
         if len(set(topics)) != len(topics):
             raise ConfigError(f"wheelsets.pose_topics has duplicates: {topics!r}")
+        vehicle = flat["vehicle.pose_topic"]
+        if not isinstance(vehicle, str):
+            raise ConfigError(f"vehicle.pose_topic must be a topic name (\"\" = off), got {vehicle!r}")
+        if not isinstance(flat["output_namespace"], str):
+            raise ConfigError("frame_id and output_namespace must be strings")
+        if vehicle:
+            _check_vehicle(ids, topics, vehicle, flat["output_namespace"])
         model = _choice(flat, "model", MODEL_NAMES)
         mode = _choice(flat, "mode", MODES)
         _choice(flat, "geometry", GEOMETRIES)
@@ -343,7 +356,7 @@ class NodeConfig:
             raise ConfigError(f"record_path must be a string, got {flat['record_path']!r}")
         if not isinstance(flat["frame_id"], str) or not isinstance(flat["output_namespace"], str):
             raise ConfigError("frame_id and output_namespace must be strings")
-        return cls(raw=raw, wheelset_ids=list(ids), pose_topics=topics, model=model, mode=mode,
+        return cls(raw=raw, wheelset_ids=list(ids), pose_topics=topics, vehicle_pose_topic=vehicle, model=model, mode=mode,
                    fixed_approach_mm=approach * 1000.0, wheel_load_N=load, limits=limits, profiles=profiles,
                    max_approach_mm=max_approach * 1000.0,
                    track_kwargs_mm=_si_to_mm(raw.get("track", {}), "track"),
@@ -367,9 +380,12 @@ class NodeConfig:
         fn = resolve or rooted
         ns = fn(self.raw["output_namespace"].rstrip("/") or "/")
         topics = [fn(t) for t in self.pose_topics]
-        if ns == self.raw["output_namespace"] and topics == self.raw["wheelsets"]["pose_topics"]:
+        vehicle = fn(self.vehicle_pose_topic) if self.vehicle_pose_topic else ""
+        if ns == self.raw["output_namespace"] and topics == self.raw["wheelsets"]["pose_topics"] \
+                and vehicle == self.raw["vehicle"]["pose_topic"]:
             return self
-        return NodeConfig.from_dict(merge(self.raw, {"output_namespace": ns, "wheelsets": {"pose_topics": topics}}))
+        return NodeConfig.from_dict(merge(self.raw, {"output_namespace": ns, "wheelsets": {"pose_topics": topics},
+                                                     "vehicle": {"pose_topic": vehicle}}))
 
     def to_yaml(self) -> str:
         """The configuration as YAML, topic names resolved (``resolved()``: what a recording's readers
@@ -475,11 +491,47 @@ def profile_from_csv(text: str, kind: str, name: str) -> Any:
     return P.RailProfile(arr[:, 0], arr[:, 1], pname, inclination_rad=incl, provenance=prov, synthetic=synthetic)
 
 
+#: the wheelset id that cannot be used while the vehicle topics are on (``<ns>/vehicle/contact`` is theirs)
+VEHICLE = "vehicle"
+
+
+def _output_names(ns: str, wid: str) -> dict[str, str]:
+    return {"contact": f"{ns}/{wid}/contact", "wrench_left": f"{ns}/{wid}/wrench/left",
+            "wrench_right": f"{ns}/{wid}/wrench/right", "markers": f"{ns}/{wid}/markers",
+            "service_pose": f"{ns}/{wid}/service_pose"}
+
+
+def _check_vehicle(ids: list[str], pose_topics: list[str], vehicle: str, namespace: str) -> None:
+    """The vehicle topics clash with nothing: no wheelset named ``vehicle`` (its outputs would be the
+    vehicle's), the PoseArray topic is none of the wheelset inputs or outputs (ConfigError)."""
+    if VEHICLE in ids:
+        raise ConfigError(f"wheelset id {VEHICLE!r} is reserved for the vehicle topics (<ns>/vehicle/contact) "
+                          "while vehicle.pose_topic is set; rename the wheelset or set vehicle.pose_topic to \"\"")
+    ns = namespace.rstrip("/")
+    taken = {t.lstrip("/"): "the pose topic of a wheelset" for t in pose_topics}
+    for i in ids:
+        taken.update({t.lstrip("/"): f"an output of wheelset {i}" for t in _output_names(ns, i).values()})
+    taken[vehicle_contact_topic(ns).lstrip("/")] = "the vehicle contact output"
+    what = taken.get(vehicle.lstrip("/"))
+    if what:
+        raise ConfigError(f"vehicle.pose_topic {vehicle!r} is {what}; give the PoseArray its own topic")
+
+
+def vehicle_contact_topic(namespace: str) -> str:
+    """The VehicleContact output ``<output_namespace>/vehicle/contact``."""
+    return f"{namespace.rstrip('/')}/{VEHICLE}/contact"
+
+
+def vehicle_topics(cfg: NodeConfig) -> Optional[dict[str, str]]:
+    """{"poses": the PoseArray input, "contact": the VehicleContact output}, or None (``vehicle.pose_topic``
+    "": off)."""
+    if not cfg.vehicle_pose_topic:
+        return None
+    return {"poses": cfg.vehicle_pose_topic, "contact": vehicle_contact_topic(cfg.raw["output_namespace"])}
+
+
 def output_topics(cfg: NodeConfig) -> dict[str, dict[str, str]]:
     """{wheelset id: {"contact", "wrench_left", "wrench_right", "markers", "service_pose": topic}}
     (``service_pose``: the poses of ``~/compute_contact`` requests, published so that they are recorded)."""
     ns = cfg.raw["output_namespace"].rstrip("/")
-    return {i: {"contact": f"{ns}/{i}/contact", "wrench_left": f"{ns}/{i}/wrench/left",
-                "wrench_right": f"{ns}/{i}/wrench/right", "markers": f"{ns}/{i}/markers",
-                "service_pose": f"{ns}/{i}/service_pose"}
-            for i in cfg.wheelset_ids}
+    return {i: _output_names(ns, i) for i in cfg.wheelset_ids}

@@ -27,6 +27,8 @@ _MESSAGES = tuple(m.decode() for m in MESSAGES)
 #: general path, so that the limit is decided by one rule (``ContactEngine.compute``)
 _LIMIT_MARGIN = 1e-6
 _NO_LIMIT = float("inf")     # the approach limit of the modes with a prescribed approach
+#: bytes a WheelsetContact may take after its header on the hot path (``models.hot_path.HotPath``'s buffer)
+MAX_ELEMENT = 4096
 
 
 def table_reason(cfg: Any) -> str:
@@ -193,13 +195,42 @@ class FastPath:
             ``limits.approach``.  After bytes, ``wheels`` hold the pose's two wheels.
         """
         out = self.hp.encode(header, wheelset_id, seq, p.lateral_mm, p.vertical_mm, p.roll_rad, p.yaw_rad, t0)
-        if out is None:
+        if out is None or not self._served():
             return None
+        return out
+
+    def encode_into(self, buf: Any, pos: int, header: bytes, wheelset_id: bytes, seq: int, p: PaperPose,
+                    t0: Optional[float] = None) -> Optional[int]:
+        """Write the WheelsetContact of a pose into ``buf`` from byte ``pos`` (an element of a
+        VehicleContact, ``models.hot_path.HotPath.encode_into``), or None -> the general path.
+
+        Parameters
+        ----------
+        buf : uint8 array of the enclosing message (encapsulation at byte 0), large enough
+            (``pos + len(header) + MAX_ELEMENT``).
+        pos : where the element starts (a multiple of 4).
+        header : the Header bytes of the element (no encapsulation).
+        wheelset_id, seq, p, t0 : as ``encode``.
+
+        Returns
+        -------
+        int or None
+            The element's end position; None as for ``encode`` (what was written is then to be overwritten).
+        """
+        end = self.hp.encode_into(buf, pos, header, wheelset_id, seq, p.lateral_mm, p.vertical_mm, p.roll_rad,
+                                  p.yaw_rad, t0)
+        if end < 0 or not self._served():
+            return None
+        return end
+
+    def _served(self) -> bool:
+        """After a hot-path step: False when (mode penetration) a wheel's approach reaches the limit (the
+        general path answers); else update ``wheels`` and True."""
         lim = self._limit_mm
         if lim != _NO_LIMIT:     # mode penetration
             L, R = self._res
             if L[W_APPROACH] * MM_PER_M >= lim or R[W_APPROACH] * MM_PER_M >= lim:
-                return None
+                return False
         self.wheels[0].update()
         self.wheels[1].update()
-        return out
+        return True

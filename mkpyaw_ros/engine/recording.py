@@ -31,8 +31,8 @@ def write_session_header(session: McapSession, cfg: C.NodeConfig, profiles: dict
 
 
 def recorded_topics(cfg: C.NodeConfig) -> dict[str, str]:
-    """{topic: type} of a session: inputs, every output of the node, the poses of service requests,
-    /diagnostics.  Names resolved (``NodeConfig.resolved``: relative ones in the root namespace)."""
+    """{topic: type} of a session: inputs, every output of the node, the poses of service requests, the
+    vehicle topics (PoseArray in, VehicleContact out; when ``vehicle.pose_topic`` is set), /diagnostics.  Names resolved (``NodeConfig.resolved``: relative ones in the root namespace)."""
     cfg = cfg.resolved()
     topics = {t: "geometry_msgs/msg/PoseStamped" for t in cfg.pose_topics}
     for tt in C.output_topics(cfg).values():
@@ -43,5 +43,9 @@ def recorded_topics(cfg: C.NodeConfig) -> dict[str, str]:
             topics[tt["wrench_right"]] = "geometry_msgs/msg/WrenchStamped"
         if cfg.raw["publish"]["markers"]:
             topics[tt["markers"]] = "visualization_msgs/msg/MarkerArray"
+    vt = C.vehicle_topics(cfg)
+    if vt is not None:
+        topics[vt["poses"]] = "geometry_msgs/msg/PoseArray"
+        topics[vt["contact"]] = "mkpyaw_interfaces/msg/VehicleContact"
     topics["/diagnostics"] = "diagnostic_msgs/msg/DiagnosticArray"
     return topics

@@ -403,32 +403,54 @@ class HotPath:
                t0: Optional[float] = None) -> Optional[bytes]:
         """WheelsetContact wire bytes for the pose (``header`` = encapsulation + Header bytes), or None -> the
         general path.  With ``t0`` (perf_counter) computation_time is perf_counter() - t0 at the end."""
-        buf = self._buf
+        m = self.encode_into(self._buf, 0, header, wheelset_id, seq, Y, Z, phi, psi, t0)
+        if m == FALLBACK:
+            return None
+        return memoryview(self._buf)[:m].tobytes()  # type: ignore[arg-type]  # a uint8 array is a buffer
+
+    def encode_into(self, buf: np.ndarray, pos: int, header: bytes, wheelset_id: bytes, seq: int, Y: float,
+                    Z: float, phi: float, psi: float, t0: Optional[float] = None) -> int:
+        """Write a WheelsetContact for the pose into ``buf`` from byte ``pos`` (an element of a larger
+        message, e.g. VehicleContact.wheelsets; CDR alignment is relative to ``buf``'s byte 4, the payload
+        start after the encapsulation).
+
+        Parameters
+        ----------
+        buf : uint8 array holding the message from its encapsulation on; at least ``pos + len(header) +
+            max_message`` bytes.
+        pos : where the WheelsetContact starts (``header`` = the encapsulation + Header at 0, or the Header
+            alone at a 4-aligned position).
+        header, wheelset_id, seq, Y, Z, phi, psi, t0 : as ``encode``.
+
+        Returns
+        -------
+        int
+            The end position in ``buf``, or FALLBACK (nothing valid written; the general path must run).
+        """
         n = len(header)
-        key = (wheelset_id, n % 4)
-        pre = self._prefix.get(key)      # the three strings' bytes after a header of this alignment
+        end = pos + n
+        key = (wheelset_id, end % 4)
+        pre = self._prefix.get(key)      # the three strings' bytes after a header ending at this alignment
         if pre is None:
             from ..session.cdr import _string
 
-            b = bytearray(b"\0" * n)
+            b = bytearray(b"\0" * (end % 4 + 4))
             for s in (wheelset_id, self.model.encode(), self.mode):
                 _string(b, s)
-            pre = self._prefix[key] = bytes(b[n:])
-        end = n + len(pre)
+            pre = self._prefix[key] = bytes(b[end % 4 + 4:])
         mv = memoryview(buf)  # type: ignore[arg-type]  # a uint8 array is a buffer; bytes in without numpy conversion
-        mv[:n] = header
-        mv[n:end] = pre
+        mv[pos:end] = header
+        mv[end:end + len(pre)] = pre
+        end += len(pre)
         t, w, T = self.legendre
         m = wheelset_step(self._L, self._R, Y, Z, phi, psi, self.fixed, self.mp, t, w, T, buf, end, seq,
                           self._scratch)
-        if m == FALLBACK:
-            return None
-        if t0 is not None:
+        if m != FALLBACK and t0 is not None:
             import time
 
             struct.pack_into("<d", buf, end + ((4 - end) % 8),  # type: ignore[arg-type]  # a uint8 array is a buffer
                              time.perf_counter() - t0)
-        return mv[:m].tobytes()
+        return int(m)
 
 
 __all__ = ["HotPath", "wheelset_step", "FALLBACK", "PER_REGION_MODELS", "RES_SIZE", "N_WHEEL", "N_PATCH", "MAX_PATCHES",

@@ -15,8 +15,9 @@ from collections import deque
 from typing import Any, Optional
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import PoseStamped, WrenchStamped
-from mkpyaw_interfaces.msg import WheelsetContact
+import numpy as np
+from geometry_msgs.msg import PoseArray, PoseStamped, WrenchStamped
+from mkpyaw_interfaces.msg import VehicleContact, WheelsetContact
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -28,7 +29,7 @@ from ..session import cdr
 from ..engine import config as C
 from ..engine.convert import SIDES, pose_check, rejected_wheel, wheel_to_si
 from ..engine.contact_engine import ContactEngine, check_model_options
-from ..engine.fast_path import FastPath, cache_dir
+from ..engine.fast_path import MAX_ELEMENT, FastPath, cache_dir
 
 NODE_NAME = "mkpyaw_contact_node"
 _STATUS_NAMES = {int(s): s.name for s in ContactStatus}
@@ -38,6 +39,15 @@ _ENGINE_KEYS = ("profiles.", "track.", "wheelset.", "material.")
 _FREE_SECTIONS = ("track.", "wheelset.", "discretisation.")
 #: errors that mean "this set-up is not acceptable" (a rejection with the reason, never a crash)
 SETUP_ERRORS = (MkpyawError, ValueError, OSError)
+
+
+def _readable_header(data: bytes) -> bytes:
+    """The encapsulation + Header bytes of a message that did not decode, or an empty header when even
+    that is unreadable (the answer to malformed input)."""
+    try:
+        return data[:cdr.header_end(data)]
+    except cdr.CdrError:
+        return cdr.EMPTY_HEADER
 
 
 def qos_from_config(cfg: C.NodeConfig) -> QoSProfile:
@@ -109,6 +119,20 @@ class WheelsetState:
         self.sequence = 0
 
 
+class VehicleState:
+    """Counters of the vehicle input (``vehicle.pose_topic``; the per-wheelset ones stay in WheelsetState)."""
+
+    def __init__(self) -> None:
+        self.sequence = 0            # next VehicleContact.sequence
+        self.received = 0            # PoseArray messages taken (malformed ones included)
+        self.answered = 0            # VehicleContact published
+        self.malformed = 0           # undecodable PoseArray (every wheelset answered INVALID_INPUT)
+        self.wrong_count = 0         # a pose count other than len(wheelsets.ids) (every wheelset INVALID_INPUT)
+        self.dropped = 0             # inputs lost before the node (publisher sequence gaps; --executor single)
+        self.last_pub_seq: Optional[int] = None
+        self.last_message = ""
+
+
 class ContactCore:
     """Mixin with the contact node's machinery (needs an rclpy Node or LifecycleNode as ``self``)."""
 
@@ -177,6 +201,17 @@ class ContactCore:
         self._pub_wrench: dict[str, dict[str, Any]] = {}
         self._pub_markers: dict[str, Any] = {}
         self._pub_service_pose: dict[str, Any] = {}
+        self._pub_vehicle: Any = None
+        vt = C.vehicle_topics(self.cfg)
+        #: the vehicle topics (docs/ros.md "Vehicle topics"): only a process that serves every wheelset
+        self.vehicle: Optional[VehicleState] = None
+        if vt is not None and self.own_ids == self.cfg.wheelset_ids:
+            self.vehicle = VehicleState()
+            self._vbuf = np.zeros(0, np.uint8)    # the VehicleContact buffer, grown when needed, reused
+        elif vt is not None:
+            self.get_logger().warning(  # type: ignore[attr-defined]
+                f"vehicle.pose_topic {vt['poses']!r} is not served: workers > 1 split the wheelsets over "
+                "processes and a vehicle step is one process's work (set workers: 1 to use it)")
         self.rejected_requests = 0      # ~/compute_contact requests without a known wheelset (no results)
         self._reported_rejected = 0
         self.last_rejected = ""
@@ -202,6 +237,9 @@ class ContactCore:
                 from visualization_msgs.msg import MarkerArray
 
                 self._pub_markers[wid] = make(MarkerArray, t["markers"], self._q())
+        if self.vehicle is not None:
+            self._pub_vehicle = make(VehicleContact, C.vehicle_topics(self.cfg)["contact"], self._q(),  # type: ignore[index]
+                                     qos_overriding_options=self._qos_opts)
         self._pub_diag = make(DiagnosticArray, "/diagnostics", 10)
 
     def _create_inputs(self, message_info: bool) -> None:
@@ -216,6 +254,12 @@ class ContactCore:
                 cb = (lambda data, w=wid: self.on_pose_raw(w, data))
             self._subs.append(self.create_subscription(  # type: ignore[attr-defined]
                 PoseStamped, topic, cb, self._q(), raw=True, qos_overriding_options=self._qos_opts))
+        if self.vehicle is not None:
+            vcb: Any = ((lambda data, info: self.on_vehicle_raw(data, info)) if message_info
+                        else (lambda data: self.on_vehicle_raw(data)))
+            self._subs.append(self.create_subscription(  # type: ignore[attr-defined]
+                PoseArray, C.vehicle_topics(self.cfg)["poses"], vcb, self._q(), raw=True,  # type: ignore[index]
+                qos_overriding_options=self._qos_opts))
         self._message_info = message_info
 
     def _check_qos_overrides(self) -> None:
@@ -325,21 +369,22 @@ class ContactCore:
         st.received += 1
         if info is not None:
             self._count_dropped(st, info.get("publication_sequence_number"))
-        engine = self.engine
-        cfg = engine.cfg
+        cfg = self.engine.cfg
         try:
             hend, sec, nsec, v = cdr.decode_pose_stamped(data)
         except cdr.CdrError as exc:
             st.malformed += 1
             self.get_logger().error(f"{wid}: undecodable PoseStamped ({exc}): answered INVALID_INPUT",  # type: ignore[attr-defined]
                                     throttle_duration_sec=5.0)
-            try:
-                header = data[:cdr.header_end(data)]
-            except cdr.CdrError:
-                header = cdr.EMPTY_HEADER
             wheels = [rejected_wheel(s, ContactStatus.INVALID_INPUT, f"malformed PoseStamped: {exc}") for s in SIDES]
-            return self._publish(wid, st, cfg, header, wheels, t0, None, 0)
+            return self._publish(wid, st, cfg, _readable_header(data), wheels, t0, None, 0)
         header = data[:hend]
+        self._check_frame(wid, st, cfg, data, hend)
+        wheels, out, stamp_ns = self._solve(wid, st, header, sec, nsec, v, t0)
+        return self._publish(wid, st, cfg, header, wheels, t0, data, stamp_ns, sec, nsec, hend, out)  # type: ignore[arg-type]
+
+    def _check_frame(self, wid: str, st: WheelsetState, cfg: C.NodeConfig, data: bytes, hend: int) -> None:
+        """An input frame_id other than the configured one: counted, warned (the pose is taken as given)."""
         if data[16:hend - 1] != self._frame:
             st.frame_mismatch += 1
             frame = bytes(data[16:hend - 1]).decode(errors="replace")
@@ -347,6 +392,30 @@ class ContactCore:
             self.get_logger().warning(f"{wid}: input frame_id {frame!r} is not the configured frame_id "  # type: ignore[attr-defined]
                                       f"{cfg.raw['frame_id']!r}; the pose is taken as given in it",
                                       throttle_duration_sec=5.0)
+
+    def _solve(self, wid: str, st: WheelsetState, header: bytes, sec: int, nsec: int, v: tuple[float, ...],
+               t0: float, into: Optional[tuple[Any, int]] = None) -> tuple[Any, Any, int]:
+        """The answer of one decoded pose: checks (limits, stamp order), then the table path or the general
+        path; a bug in the computation is NOT_CONVERGED "internal error" (traceback logged, counted).
+
+        Parameters
+        ----------
+        wid, st : the wheelset and its state.
+        header : the Header bytes the answer carries (with the encapsulation for a wheelset topic, without
+            it for an element of a VehicleContact).
+        sec, nsec, v : the stamp and the 7 pose values (m, quaternion) of ``cdr.decode_pose_stamped``.
+        t0 : perf_counter at the start of this pose's work (computation_time).
+        into : None: the table path returns the WheelsetContact bytes; ``(buf, pos)``: it writes them into
+            ``buf`` from ``pos`` (``FastPath.encode_into``) and returns the end position.
+
+        Returns
+        -------
+        (wheels, out, stamp_ns)
+            ``wheels``: two ``WheelSI`` (or the table path's ``TableWheel`` views); ``out``: the table
+            path's bytes / end position, None when the answer is still to be encoded from ``wheels``.
+        """
+        engine = self.engine
+        cfg = engine.cfg
         x, y, z, qx, qy, qz, qw = v
         check = pose_check(x, y, z, qx, qy, qz, qw, cfg.limits)
         stamp_ns = sec * 1_000_000_000 + nsec
@@ -361,13 +430,16 @@ class ContactCore:
                 check = check.__class__(ContactStatus.INVALID_INPUT,
                                         f"stamp {stamp_ns} ns older than the previous pose's {st.last_stamp_ns} ns "
                                         f"(out of order; a jump back by more than time.backward_jump resets)")
-        out: Optional[bytes] = None      # the table path's WheelsetContact bytes
+        out: Any = None      # the table path's WheelsetContact bytes (or end position in ``into``)
         if check.status == _OK and check.pose is not None:   # (an OK check carries its pose)
             st.last_stamp_ns = stamp_ns
             try:
                 fast = self.fast
                 if fast is not None:   # the table path (docs/ros.md); None: a pose for the general path
-                    out = fast.encode(header, st.id_bytes, st.sequence, check.pose, t0)
+                    if into is None:
+                        out = fast.encode(header, st.id_bytes, st.sequence, check.pose, t0)
+                    else:
+                        out = fast.encode_into(into[0], into[1], header, st.id_bytes, st.sequence, check.pose, t0)
                 if out is not None:
                     st.table_poses += 1
                     wheels = fast.wheels  # type: ignore[assignment,union-attr]  # TableWheel views: WheelSI's fields
@@ -385,7 +457,101 @@ class ContactCore:
                           for s in SIDES]
         else:
             wheels = [rejected_wheel(s, check.status, check.message) for s in SIDES]
-        return self._publish(wid, st, cfg, header, wheels, t0, data, stamp_ns, sec, nsec, hend, out)
+        return wheels, out, stamp_ns
+
+    # -- the vehicle step ----------------------------------------------------------------------------------
+    def on_vehicle_raw(self, data: bytes, info: Optional[dict[str, Any]] = None) -> bytes:
+        """One vehicle step: PoseArray wire bytes in (one pose per wheelset, ``wheelsets.ids`` order), ONE
+        VehicleContact out (docs/ros.md "Vehicle topics").
+
+        Each element is what the wheelset's contact topic would carry for its pose (``_solve``: the same
+        checks, statuses, table or general path), with a copy of the array's header and the wheelset's own
+        sequence counter; table-path elements are written straight into the one reused buffer
+        (``FastPath.encode_into``), the others encoded at their offset (``cdr.wheelset_contact_at``).  An
+        undecodable message or a pose count other than the number of wheelsets gives every wheelset
+        INVALID_INPUT with the reason.  No wrench, marker or wheelset-topic output.
+
+        Parameters
+        ----------
+        data : the PoseArray wire bytes.
+        info : rclpy's message info (``--executor single``): counts the PoseArrays lost before the node.
+
+        Returns
+        -------
+        bytes
+            The VehicleContact wire bytes that were published.
+        """
+        t0 = time.perf_counter()
+        vs = self.vehicle
+        assert vs is not None   # the subscription exists only with the vehicle state
+        vs.received += 1
+        if info is not None:
+            seq = info.get("publication_sequence_number")
+            if seq is not None and vs.last_pub_seq is not None and seq > vs.last_pub_seq + 1:
+                vs.dropped += seq - vs.last_pub_seq - 1
+            vs.last_pub_seq = seq if seq is not None else vs.last_pub_seq
+        cfg = self.engine.cfg
+        ids = self.own_ids
+        states = [self.state[w] for w in ids]
+        problem = ""
+        malformed = False
+        poses: list[tuple[float, ...]] = []
+        try:
+            hend, sec, nsec, poses = cdr.decode_pose_array(data)
+            header = data[:hend]
+            if len(poses) != len(ids):
+                vs.wrong_count += 1
+                problem = (f"PoseArray with {len(poses)} pose(s) for {len(ids)} wheelset(s) "
+                           f"({', '.join(ids)}: one pose each, in wheelsets.ids order)")
+        except cdr.CdrError as exc:
+            vs.malformed += 1
+            malformed = True
+            header = _readable_header(data)
+            problem = f"malformed PoseArray: {exc}"
+        if problem:
+            vs.last_message = problem
+            self.get_logger().error(f"vehicle: {problem}: every wheelset answered INVALID_INPUT",  # type: ignore[attr-defined]
+                                    throttle_duration_sec=5.0)
+        body = header[4:]
+        head, at = cdr.vehicle_contact_head(header, vs.sequence, len(ids))
+        need = len(head) + len(ids) * (len(body) + 4 + MAX_ELEMENT)
+        if self._vbuf.size < need:
+            self._vbuf = np.zeros(max(need, 2 * self._vbuf.size), np.uint8)
+        buf = self._vbuf
+        mv = memoryview(buf)  # type: ignore[arg-type]  # a uint8 array is a buffer
+        pos = len(head)
+        mv[:pos] = head
+        for k, (wid, st) in enumerate(zip(ids, states)):
+            tw = time.perf_counter() if k else t0
+            st.received += 1
+            pos += (-pos) % 4     # a WheelsetContact starts with its Header's int32
+            stamp_ns = 0
+            if problem:
+                if malformed:
+                    st.malformed += 1
+                out = None
+                wheels: Any = [rejected_wheel(s, ContactStatus.INVALID_INPUT, problem) for s in SIDES]
+            else:
+                self._check_frame(wid, st, cfg, data, hend)
+                wheels, out, stamp_ns = self._solve(wid, st, body, sec, nsec, poses[k], tw, (buf, pos))
+            if out is None:
+                strings = self._strings_of(wid, cfg)
+                b = cdr.wheelset_contact_at(pos, body, strings[0], strings[1], strings[2], st.sequence,
+                                            wheels[0], wheels[1], t0=tw)
+                mv[pos:pos + len(b)] = b
+                pos += len(b)
+            else:
+                pos = out
+            st.sequence += 1
+            self._account(st, wheels, tw, stamp_ns)
+        cdr.set_computation_time(buf, at, t0)
+        msg = mv[:pos].tobytes()
+        self._pub_vehicle.publish(msg)
+        vs.sequence += 1
+        vs.answered += 1
+        for st in states:
+            st.answered += 1
+        return msg
 
     def _count_dropped(self, st: WheelsetState, seq: Optional[int]) -> None:
         """A gap in the publisher's sequence numbers = inputs lost before the node (queue overflow).  A
@@ -433,7 +599,11 @@ class ContactCore:
                 hdr = Header(frame_id=bytes(data[16:hend - 1]).decode(errors="replace"))
                 hdr.stamp.sec, hdr.stamp.nanosec = sec, nsec
                 self._pub_markers[wid].publish(markers(hdr, cfg.raw["frame_id"], wid, wheels))
-        # statistics
+        self._account(st, wheels, t0, stamp_ns)
+        return out
+
+    def _account(self, st: WheelsetState, wheels: Any, t0: float, stamp_ns: int) -> None:
+        """Statistics of one answer: computation time, stamp-to-answer latency, status counts."""
         st.period_count += 1
         st.comp_s.append(time.perf_counter() - t0)
         if stamp_ns > 0:
@@ -445,7 +615,6 @@ class ContactCore:
             if w.status in _BAD:
                 st.period_bad += 1
                 st.last_message = w.message
-        return out
 
     # -- diagnostics -------------------------------------------------------------------------------------
     def publish_diagnostics(self) -> None:
@@ -458,6 +627,8 @@ class ContactCore:
         arr.header.stamp = self.get_clock().now().to_msg()  # type: ignore[attr-defined]
         for wid, st in self.state.items():
             arr.status.append(self._wheelset_status(wid, st, dt))
+        if self.vehicle is not None:
+            arr.status.append(self._vehicle_status(self.vehicle))
         if self.rejected_requests:  # requests whose wheelset is not known: counted here, not per wheelset
             new = self.rejected_requests - self._reported_rejected
             self._reported_rejected = self.rejected_requests
@@ -468,6 +639,19 @@ class ContactCore:
                 if new else "ok",
                 values=[KeyValue(key="rejected_requests", value=str(self.rejected_requests))]))
         self._pub_diag.publish(arr)
+
+    def _vehicle_status(self, vs: VehicleState) -> DiagnosticStatus:
+        """The vehicle input's counts (each wheelset's own status counts its vehicle poses too)."""
+        bad = vs.malformed + vs.wrong_count
+        ds = DiagnosticStatus(name=f"{self.get_name()}: vehicle", hardware_id="vehicle",  # type: ignore[attr-defined]
+                              level=DiagnosticStatus.WARN if bad else DiagnosticStatus.OK,
+                              message=f"{bad} rejected PoseArray(s) since start-up: {vs.last_message}" if bad else "ok")
+        values = {"received": vs.received, "answered": vs.answered, "sequence": vs.sequence,
+                  "malformed": vs.malformed, "wrong_pose_count": vs.wrong_count,
+                  "dropped": vs.dropped if self._message_info else "n/a (events executor; --executor single counts it)",
+                  "pose_topic": C.vehicle_topics(self.cfg)["poses"]}  # type: ignore[index]
+        ds.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
+        return ds
 
     def _wheelset_status(self, wid: str, st: WheelsetState, dt: float) -> DiagnosticStatus:
         ds = DiagnosticStatus(name=f"{self.get_name()}: wheelset {wid}", hardware_id=wid)  # type: ignore[attr-defined]

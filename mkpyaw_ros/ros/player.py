@@ -1,7 +1,8 @@
 """Republish a recorded session with its original timing (``mkpyaw play``); owned by the batch helper.
 
 There is no ``ros2 bag play`` with the PyPI ROS wheels, so this plays an mkpyaw session .mcap:
-the recorded INPUT topics (geometry_msgs/PoseStamped) by default, or the ``topics`` given, as the
+the recorded INPUT topics (geometry_msgs/PoseStamped per wheelset, geometry_msgs/PoseArray of the
+vehicle topic) by default, or the ``topics`` given, as the
 exact recorded CDR bytes (rclpy publishes serialized messages unchanged), spaced by the recorded
 receipt times (log_time) divided by ``rate``; ``loops`` repeats (0: until SIGINT) with the stamps as
 recorded, so each pass jumps back in time.  The message classes are imported
@@ -21,7 +22,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.signals import SignalHandlerOptions
 
 from ..errors import MkpyawError
-from ..session.reader import POSE_TYPE, Session, read_session
+from ..session.reader import POSE_TYPE, POSE_ARRAY_TYPE, Session, read_session
 
 __all__ = ["PlayError", "SessionPlayer", "play", "play_standalone"]
 
@@ -82,7 +83,8 @@ def play(path: str, *, rate: float = 1.0, loops: int = 1, topics: Optional[Seque
         pass publishes the recorded bytes unchanged, so the header stamps jump back at each new pass (what
         a looping simulator or bag does); passes are one mean message spacing apart.
     topics : sequence of str, optional
-        Topics to play (default: every recorded geometry_msgs/PoseStamped topic).
+        Topics to play (default: every recorded geometry_msgs/PoseStamped and geometry_msgs/PoseArray
+        topic: the node's inputs).
     wait_subscribers_s : float
         Wait up to this long (s) for ``subscribers`` subscriptions on every played topic.
     subscribers : int
@@ -105,7 +107,7 @@ def play(path: str, *, rate: float = 1.0, loops: int = 1, topics: Optional[Seque
     if loops < 0:
         raise PlayError(f"--loop must be >= 0 (0: until Ctrl-C), got {loops}")
     s = read_session(path, require_config=False)
-    chosen = list(topics) if topics else s.topics(POSE_TYPE)
+    chosen = list(topics) if topics else sorted(s.topics(POSE_TYPE) + s.topics(POSE_ARRAY_TYPE))
     unknown = [t for t in chosen if t not in s.channels]
     if unknown:
         raise PlayError(f"topic(s) not in {path}: {', '.join(unknown)} (recorded: {', '.join(s.topics())})")

@@ -38,6 +38,7 @@ _SHUTDOWN_ERRORS = (ExternalShutdownException, ShutdownException, InvalidHandle,
 
 
 _HEADER_FIRST = {"geometry_msgs/msg/PoseStamped", "mkpyaw_interfaces/msg/WheelsetContact",
+                 "geometry_msgs/msg/PoseArray", "mkpyaw_interfaces/msg/VehicleContact",
                  "geometry_msgs/msg/WrenchStamped", "diagnostic_msgs/msg/DiagnosticArray"}
 
 

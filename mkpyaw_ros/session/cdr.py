@@ -94,6 +94,46 @@ def decode_pose_stamped(data: bytes) -> tuple[int, int, int, tuple[float, ...]]:
     return end, sec, nsec, _POSE.unpack_from(data, off)
 
 
+#: at most this many poses in a PoseArray (a larger count is a malformed message, not an allocation)
+MAX_POSES = 4096
+
+
+def decode_pose_array(data: bytes) -> tuple[int, int, int, list[tuple[float, ...]]]:
+    """Decode geometry_msgs/PoseArray wire bytes (one ``struct.unpack_from`` for all the doubles).
+
+    Parameters
+    ----------
+    data : the wire bytes (a raw subscription's message).
+
+    Returns
+    -------
+    tuple
+        ``(header_end, sec, nanosec, poses)``: ``poses`` one ``(x, y, z, qx, qy, qz, qw)`` per pose
+        (position in m, quaternion), in message order.
+
+    Raises
+    ------
+    CdrError
+        Malformed header, a pose count beyond ``MAX_POSES`` or bytes too short for the poses.
+    """
+    end = header_end(data)
+    sec, nsec = _STAMP.unpack_from(data, 4)
+    at = end + ((4 - end) % 4)
+    if at + 4 > len(data):
+        raise CdrError("PoseArray too short for its pose count")
+    (n,) = _U32.unpack_from(data, at)
+    if n > MAX_POSES:
+        raise CdrError(f"PoseArray of {n} poses (more than {MAX_POSES})")
+    at += 4
+    if n == 0:
+        return end, sec, nsec, []
+    off = at + ((4 - at) % 8)
+    if off + 56 * n > len(data):
+        raise CdrError(f"PoseArray too short for its {n} poses")
+    v = struct.unpack_from(f"<{7 * n}d", data, off)
+    return end, sec, nsec, [v[k:k + 7] for k in range(0, 7 * n, 7)]
+
+
 def _pad(buf: bytearray, align: int) -> None:
     p = (4 - len(buf)) % align
     if p:
@@ -236,6 +276,13 @@ def encode_wheelset_contact(header: bytes, wheelset_id: bytes, model: bytes, mod
     bytes
     """
     buf = bytearray(header)
+    _wheelset_body(buf, wheelset_id, model, mode, computation_time_s, sequence, left, right, t0)
+    return bytes(buf)
+
+
+def _wheelset_body(buf: bytearray, wheelset_id: bytes, model: bytes, mode: bytes, computation_time_s: float,
+                   sequence: int, left: Any, right: Any, t0: Optional[float]) -> None:
+    """Append the fields of a WheelsetContact after its header (alignment by ``len(buf)``)."""
     _string(buf, wheelset_id)
     _string(buf, model)
     _string(buf, mode)
@@ -246,7 +293,58 @@ def encode_wheelset_contact(header: bytes, wheelset_id: bytes, model: bytes, mod
     _wheel(buf, right)
     if t0 is not None:
         _F64.pack_into(buf, at, time.perf_counter() - t0)
-    return bytes(buf)
+
+
+def wheelset_contact_at(pos: int, header_body: bytes, wheelset_id: bytes, model: bytes, mode: bytes,
+                        sequence: int, left: Any, right: Any, t0: Optional[float] = None) -> bytes:
+    """The bytes of a WheelsetContact that starts at byte ``pos`` of a message (an element of
+    VehicleContact.wheelsets): CDR alignment is relative to the payload start, so the padding inside
+    depends on ``pos % 8``.
+
+    Parameters
+    ----------
+    pos : where the element starts in the enclosing message (encapsulation included; a multiple of 4).
+    header_body : the Header bytes WITHOUT the encapsulation (``header[4:]`` of the input).
+    wheelset_id, model, mode, sequence, left, right, t0 : as ``encode_wheelset_contact``.
+
+    Returns
+    -------
+    bytes
+        ``message[pos:pos + len]`` of the enclosing message.
+    """
+    lead = pos % 8
+    buf = bytearray(_ZEROS[:lead])
+    buf += header_body
+    _wheelset_body(buf, wheelset_id, model, mode, 0.0, sequence, left, right, t0)
+    return bytes(buf[lead:])
+
+
+def vehicle_contact_head(header: bytes, sequence: int, count: int) -> tuple[bytes, int]:
+    """The leading bytes of a mkpyaw_interfaces/VehicleContact up to its first wheelset.
+
+    Parameters
+    ----------
+    header : encapsulation + Header bytes of the input PoseArray.
+    sequence : the vehicle result's sequence number.
+    count : the number of WheelsetContact elements that follow.
+
+    Returns
+    -------
+    (bytes, int)
+        The bytes and the position of computation_time in them (written at the end with
+        ``set_computation_time``).
+    """
+    buf = bytearray(header)
+    _pad(buf, 8)
+    at = len(buf)
+    buf += _D2Q.pack(0.0, sequence)
+    buf += _U32.pack(count)      # a uint64 ends 8-aligned: the count needs no padding
+    return bytes(buf), at
+
+
+def set_computation_time(buf: Any, at: int, t0: float) -> None:
+    """Write ``perf_counter() - t0`` (s) as the float64 at byte ``at`` of a writable buffer."""
+    _F64.pack_into(buf, at, time.perf_counter() - t0)
 
 
 def stamp_ns(sec: int, nanosec: int) -> int:

@@ -26,11 +26,15 @@ import yaml
 from ..errors import MkpyawError
 
 __all__ = ["SessionError", "TruncatedSessionWarning", "ChannelInfo", "RecordedMessage", "Session",
-           "read_session", "read_mcap_bytes", "RecordStream", "SESSION_METADATA", "POSE_TYPE", "RESULT_TYPE"]
+           "read_session", "read_mcap_bytes", "RecordStream", "SESSION_METADATA", "POSE_TYPE", "RESULT_TYPE",
+           "POSE_ARRAY_TYPE", "VEHICLE_RESULT_TYPE"]
 
 SESSION_METADATA = "mkpyaw_session"
 POSE_TYPE = "geometry_msgs/msg/PoseStamped"
 RESULT_TYPE = "mkpyaw_interfaces/msg/WheelsetContact"
+#: the vehicle topics (docs/ros.md "Vehicle topics"): one pose per wheelset in, one result per step out
+POSE_ARRAY_TYPE = "geometry_msgs/msg/PoseArray"
+VEHICLE_RESULT_TYPE = "mkpyaw_interfaces/msg/VehicleContact"
 SUPPORTED_FORMAT_VERSIONS = ("1",)
 
 
