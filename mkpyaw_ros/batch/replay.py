@@ -177,7 +177,7 @@ def session_cases(session: Session, *, kvm_options: Optional[dict[str, Any]] = N
 
     import yaml
 
-    from ..engine.config import NodeConfig, output_topics, unwrap_ros_params
+    from ..engine.config import VEHICLE_REJECTED, NodeConfig, output_topics, unwrap_ros_params
 
     opts = tuple(sorted(dict(DEFAULT_KVM_OPTIONS if kvm_options is None else kvm_options).items()))
     atts = tuple(sorted((k, v) for k, v in session.attachments.items() if k.startswith("profiles/")))
@@ -226,25 +226,24 @@ def session_cases(session: Session, *, kvm_options: Optional[dict[str, Any]] = N
                     (m.log_time_ns, ((float(pos.x), float(pos.y), float(pos.z)),
                                      (float(q.x), float(q.y), float(q.z), float(q.w)))))
         poses[ws] = table
-    for topic, ids in vehicle_inputs.items():   # a PoseArray: pose k is wheelset ids[k]'s
-        if topic not in session.channels:
-            continue
-        for m in session.iter_messages([topic]):
-            try:
-                arr = session.decode(m)
-            except SessionError:
-                malformed += 1
-                continue
-            if len(arr.poses) != len(ids):   # answered INVALID_INPUT for every wheelset: no case matches it
-                continue
-            for ws, p in zip(ids, arr.poses):
-                pos, q = p.position, p.orientation
-                poses.setdefault(ws, {}).setdefault(_stamp_ns(arr.header), []).append(
-                    (m.log_time_ns, ((float(pos.x), float(pos.y), float(pos.z)),
-                                     (float(q.x), float(q.y), float(q.z), float(q.w)))))
     for table in poses.values():   # several topics: keep each stamp's poses in receipt order
         for entries in table.values():
             entries.sort(key=lambda e: e[0])
+    # the vehicle steps: stamp -> [(log time, its poses or None: a PoseArray the node rejected as a whole)]
+    arrays: dict[int, list[tuple[int, Optional[list[tuple]]]]] = {}
+    for m in session.iter_messages(sorted(t for t in vehicle_inputs if t in session.channels)):
+        try:
+            arr = session.decode(m)
+        except SessionError:    # undecodable as sent: its answer (INVALID_INPUT) matches no pose
+            malformed += 1
+            continue
+        ps = [((float(p.position.x), float(p.position.y), float(p.position.z)),
+               (float(p.orientation.x), float(p.orientation.y), float(p.orientation.z), float(p.orientation.w)))
+              for p in arr.poses]
+        arrays.setdefault(_stamp_ns(arr.header), []).append(
+            (m.log_time_ns, ps if len(ps) == len(vehicle_inputs[m.topic]) else None))
+    for entries2 in arrays.values():
+        entries2.sort(key=lambda e: e[0])
     result_topics = [t for t in session.topics(RESULT_TYPE) + session.topics(VEHICLE_RESULT_TYPE)
                      if not t.startswith("/kvm/")]
     cases: list[Case] = []
@@ -252,15 +251,22 @@ def session_cases(session: Session, *, kvm_options: Optional[dict[str, Any]] = N
     for m in session.iter_messages(result_topics):
         msg = session.decode(m)
         vehicle = session.channels[m.topic].schema_name == VEHICLE_RESULT_TYPE
-        for r in (msg.wheelsets if vehicle else (msg,)):
+        for k, r in enumerate(msg.wheelsets if vehicle else (msg,)):
             ws = str(r.wheelset_id)
             stamp = _stamp_ns(r.header)
-            cands = poses.get(ws, {}).get(stamp)
+            # a vehicle element: pose k of the PoseArray with that stamp; else the wheelset's pose
+            cands = arrays.get(stamp) if vehicle else poses.get(ws, {}).get(stamp)
             if not cands:
                 unmatched += 1
                 continue
             before = [c for c in cands if c[0] <= m.log_time_ns]
             pose = (before[-1] if before else cands[0])[1]
+            if vehicle:
+                # the answer to a PoseArray rejected as a whole (its stamp may be another step's): no pose
+                if pose is None or k >= len(pose) or r.left.message.startswith(VEHICLE_REJECTED):
+                    unmatched += 1
+                    continue
+                pose = pose[k]
             setup = setups[max(0, bisect.bisect_right(times, m.log_time_ns) - 1)]
             rec = tuple((side, int(w.status), float(w.approach), float(w.normal_force), float(w.max_pressure),
                          len(w.patches)) for side, w in (("left", r.left), ("right", r.right)))

@@ -356,8 +356,8 @@ class NodeConfig:
             raise ConfigError(f"record_path must be a string, got {flat['record_path']!r}")
         if not isinstance(flat["frame_id"], str) or not isinstance(flat["output_namespace"], str):
             raise ConfigError("frame_id and output_namespace must be strings")
-        return cls(raw=raw, wheelset_ids=list(ids), pose_topics=topics, vehicle_pose_topic=vehicle, model=model, mode=mode,
-                   fixed_approach_mm=approach * 1000.0, wheel_load_N=load, limits=limits, profiles=profiles,
+        return cls(raw=raw, wheelset_ids=list(ids), pose_topics=topics, vehicle_pose_topic=vehicle, model=model,
+                   mode=mode, fixed_approach_mm=approach * 1000.0, wheel_load_N=load, limits=limits, profiles=profiles,
                    max_approach_mm=max_approach * 1000.0,
                    track_kwargs_mm=_si_to_mm(raw.get("track", {}), "track"),
                    wheelset_kwargs_mm=_si_to_mm(raw.get("wheelset", {}), "wheelset"),
@@ -493,6 +493,9 @@ def profile_from_csv(text: str, kind: str, name: str) -> Any:
 
 #: the wheelset id that cannot be used while the vehicle topics are on (``<ns>/vehicle/contact`` is theirs)
 VEHICLE = "vehicle"
+#: how the messages of a PoseArray rejected as a whole begin (wrong pose count, undecodable; every
+#: wheelset INVALID_INPUT): the node writes them, the KVM replay skips such elements (no pose answered)
+VEHICLE_REJECTED = ("PoseArray with ", "malformed PoseArray: ")
 
 
 def _output_names(ns: str, wid: str) -> dict[str, str]:

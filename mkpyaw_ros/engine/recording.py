@@ -32,7 +32,8 @@ def write_session_header(session: McapSession, cfg: C.NodeConfig, profiles: dict
 
 def recorded_topics(cfg: C.NodeConfig) -> dict[str, str]:
     """{topic: type} of a session: inputs, every output of the node, the poses of service requests, the
-    vehicle topics (PoseArray in, VehicleContact out; when ``vehicle.pose_topic`` is set), /diagnostics.  Names resolved (``NodeConfig.resolved``: relative ones in the root namespace)."""
+    vehicle topics (PoseArray in, VehicleContact out; when ``vehicle.pose_topic`` is set), /diagnostics.
+    Names resolved (``NodeConfig.resolved``: relative ones in the root namespace)."""
     cfg = cfg.resolved()
     topics = {t: "geometry_msgs/msg/PoseStamped" for t in cfg.pose_topics}
     for tt in C.output_topics(cfg).values():

@@ -501,13 +501,13 @@ class ContactCore:
             header = data[:hend]
             if len(poses) != len(ids):
                 vs.wrong_count += 1
-                problem = (f"PoseArray with {len(poses)} pose(s) for {len(ids)} wheelset(s) "
+                problem = (f"{C.VEHICLE_REJECTED[0]}{len(poses)} pose(s) for {len(ids)} wheelset(s) "
                            f"({', '.join(ids)}: one pose each, in wheelsets.ids order)")
         except cdr.CdrError as exc:
             vs.malformed += 1
             malformed = True
             header = _readable_header(data)
-            problem = f"malformed PoseArray: {exc}"
+            problem = f"{C.VEHICLE_REJECTED[1]}{exc}"
         if problem:
             vs.last_message = problem
             self.get_logger().error(f"vehicle: {problem}: every wheelset answered INVALID_INPUT",  # type: ignore[attr-defined]

@@ -57,7 +57,8 @@ class WorkerPool:
         ids, topics = cfg.wheelset_ids, cfg.pose_topics
         env = {k: v for k, v in os.environ.items() if k != "_ROS_WHEELS_BOOTSTRAP_COMPLETE"}
         for k, g in enumerate(groups, start=1):
-            raw = C.merge(cfg.raw, {"record_path": "", "workers": 1,
+            # "vehicle": a worker serves part of the wheelsets, never the vehicle step (docs/ros.md)
+            raw = C.merge(cfg.raw, {"record_path": "", "workers": 1, "vehicle": {"pose_topic": ""},
                                     "wheelsets": {"ids": [ids[j] for j in g], "pose_topics": [topics[j] for j in g]}})
             fd, path = tempfile.mkstemp(prefix=f"mkpyaw_worker{k}_", suffix=".yaml")
             with os.fdopen(fd, "w", encoding="utf-8") as fh:

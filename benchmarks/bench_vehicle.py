@@ -1,0 +1,294 @@
+"""The vehicle topics (one geometry_msgs/PoseArray per vehicle step in, ONE VehicleContact out; docs/ros.md
+"Vehicle topics") against the per-wheelset topics, in ONE invocation and ONE node process (issue 12's node
+target: 4 wheelsets x 1 kHz with the child recorder, no loss, p99 <= 2 ms over 10 s runs, five runs).
+
+The node: config/contact_node.yaml (``geometry: table``, 4 wheelsets, ``vehicle.pose_topic``
+mkpyaw/vehicle/poses), child recorder (``record_mode: process``), with the harness of benchmarks/bench_ros.py
+(publisher thread and receiver beside it in this process, LOCALHOST discovery, reliable QoS keep-last
+1000).  Poses: bench_table_node's hunting cycle (lateral +-5 mm, yaw +-0.01 rad, 0.1 mm below rigid
+contact, 40 poses); in a vehicle step wheelset j is 10 poses further on the cycle than wheelset j - 1.
+
+- in-process: one vehicle step (``ContactCore.on_vehicle_raw``) against the four pose callbacks
+  (``on_pose_raw``) of the same poses;
+- 4 wheelsets x 1 kHz, ``duration`` s per run, five runs each, alternating: per-wheelset topics (4000
+  PoseStamped in, 12000 messages out per second) and vehicle topic (1000 PoseArray in, 1000 VehicleContact
+  out): lost, median / p99 latency (publish to receipt of the answer; for the wheelset topics per pose),
+  the load average before each run;
+- the highest sustained vehicle-step rate of the process (ramp; no loss, median <= 20 ms; and the highest
+  with p99 <= 2 ms).
+
+Usage: ``nice -n 5 .venv/bin/python benchmarks/bench_vehicle.py [--quick]`` (~3 min on 2 cores; ``--quick``
+~1 min); ``main(quick) -> list[dict]`` (run_all.py area "vehicle").  Timings are not pass/fail: compare
+within one run, and read them with the load printed beside them.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import struct
+import sys
+import tempfile
+import threading
+import time
+
+import numpy as np
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+
+import bench_ros as BR  # noqa: E402
+import bench_table_node as BT  # noqa: E402
+from mkpyaw_ros.engine import config as C  # noqa: E402
+from mkpyaw_ros.engine.convert import pose_to_ros  # noqa: E402
+
+_STAMP = struct.Struct("<iI")
+N_WS = 4
+PHASE = 10       # wheelset j of a vehicle step is PHASE poses further on the hunting cycle
+
+
+def vehicle_templates(cfg: C.NodeConfig, n: int = BT.CYCLE) -> list[bytes]:
+    """Serialised PoseArray of the hunting cycle: step k has wheelset j at cycle pose (k + PHASE j) mod n."""
+    from geometry_msgs.msg import Pose, PoseArray
+    from rclpy.serialization import serialize_message
+
+    from mkpyaw_ros.engine.contact_engine import ContactEngine
+
+    eng = ContactEngine(cfg, warm_up=False)
+    cyc = []
+    for k in range(n):
+        a = 2.0 * math.pi * k / n
+        cyc.append(pose_to_ros(eng.nominal_pose(5.0 * math.sin(a), 0.01 * math.cos(a), 0.1)))
+    out = []
+    for k in range(n):
+        m = PoseArray()
+        m.header.frame_id = "track"
+        for j in range(N_WS):
+            pos, q = cyc[(k + PHASE * j) % n]
+            p = Pose()
+            p.position.x, p.position.y, p.position.z = pos
+            p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w = q
+            m.poses.append(p)
+        out.append(serialize_message(m))
+    return out
+
+
+def _callback_us(vtemplates: list[bytes], ptemplates: list[bytes], rounds: int) -> list[dict]:
+    """In-process: one vehicle step against the 4 pose callbacks of the same poses (table geometry)."""
+    import rclpy
+
+    from mkpyaw_ros.ros import testing as T
+    from mkpyaw_ros.ros.node import ContactNode
+
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=T.unique_domain_id())
+    try:
+        raw = T.node_config(BR.IDS, "cb", geometry="table")
+        node = ContactNode(raw, context=ctx)
+        stamp = time.time_ns()
+        tv, tp = [], []
+        n = len(vtemplates)
+        for r in range(rounds + 1):
+            for k in range(n):
+                stamp += 1000
+                sec = divmod(stamp, 1_000_000_000)
+                buf = bytearray(vtemplates[k])
+                _STAMP.pack_into(buf, 4, *sec)
+                t = time.perf_counter()
+                node.on_vehicle_raw(bytes(buf))
+                dt_v = time.perf_counter() - t
+                bufs = []
+                for j in range(len(BR.IDS)):
+                    b = bytearray(ptemplates[(k + PHASE * j) % n])
+                    _STAMP.pack_into(b, 4, *sec)
+                    bufs.append(bytes(b))
+                t = time.perf_counter()
+                for w, b in zip(BR.IDS, bufs):
+                    node.on_pose_raw(w, b)
+                dt_p = time.perf_counter() - t
+                if r:
+                    tv.append(dt_v)
+                    tp.append(dt_p)
+        served = sum(st.table_poses for st in node.state.values()) / max(
+            1, sum(st.table_poses + st.general_poses for st in node.state.values()))
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=ctx)
+    rows = []
+    for label, ts in (("one vehicle step (on_vehicle_raw, 1 publish)", tv),
+                      ("4 pose callbacks (on_pose_raw, 12 publishes)", tp)):
+        a = np.array(ts) * 1e6
+        rows.append({"bench": "vehicle", "case": f"in-process, 4 wheelsets on the hunting cycle: {label}",
+                     "median_us": float(np.median(a)), "mean_us": float(np.mean(a)),
+                     "p99_us": float(np.percentile(a, 99)), "steps": int(a.size), "table_path_share": served,
+                     "load": BT._uptime()})
+    rows.append({"bench": "vehicle", "case": "in-process ratio vehicle step / 4 pose callbacks (mean)",
+                 "ratio": rows[0]["mean_us"] / rows[1]["mean_us"]})
+    return rows
+
+
+class VehicleIO:
+    """PoseArray publisher and VehicleContact receiver beside a ``bench_ros._Bench`` node (its io node)."""
+
+    def __init__(self, b: BR._Bench, templates: list[bytes]) -> None:
+        from geometry_msgs.msg import PoseArray
+        from mkpyaw_interfaces.msg import VehicleContact
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+        from mkpyaw_ros.ros import testing as T
+
+        self.b = b
+        self.templates = templates
+        vt = C.vehicle_topics(b.cfg.resolved())
+        assert vt is not None, "the configuration has no vehicle topics"
+        q = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        self.pub = b.io.create_publisher(PoseArray, vt["poses"], q)
+        self.recv: dict[int, int] = {}
+
+        def on(data: bytes, recv=self.recv, unpack=_STAMP.unpack_from, now=time.time_ns) -> None:
+            s, ns = unpack(data, 4)
+            recv[s * 1_000_000_000 + ns] = now()
+
+        self.sub = b.io.create_subscription(VehicleContact, vt["contact"], on, q, raw=True)
+        T.wait_for(lambda: self.pub.get_subscription_count() >= 2 and self.sub.get_publisher_count() >= 1, 120,
+                   what="the node and its recorder on the vehicle topics")
+        time.sleep(0.3)
+
+    def run(self, rate_hz: float, duration_s: float) -> dict:
+        """``rate_hz`` vehicle steps per second for ``duration_s``: lost, latency (publish to answer)."""
+        self.b.settle(quiet_s=1.0)
+        self._settle()
+        sent: list[int] = []
+        self.recv.clear()
+        n = max(1, int(round(rate_hz * duration_s)))
+        period = 1.0 / rate_hz
+        bufs = [bytearray(t) for t in self.templates]
+        pub = self.pub.publish
+
+        def publisher() -> None:
+            last = 0
+            t0 = time.perf_counter()
+            for k in range(n):
+                t_next = t0 + k * period
+                buf = bufs[k % len(bufs)]
+                while True:
+                    d = t_next - time.perf_counter()
+                    if d <= 0:
+                        break
+                    time.sleep(d if d > 2e-4 else 0)
+                t = time.time_ns()
+                if t <= last:
+                    t = last + 1
+                last = t
+                _STAMP.pack_into(buf, 4, *divmod(t, 1_000_000_000))
+                sent.append(t)
+                pub(bytes(buf))
+
+        th = threading.Thread(target=publisher)
+        t_start = time.perf_counter()
+        th.start()
+        th.join()
+        pub_s = time.perf_counter() - t_start
+        t_end = time.monotonic() + 5.0 + duration_s
+        while len(self.recv) < len(sent) and time.monotonic() < t_end:
+            time.sleep(0.01)
+        recv = dict(self.recv)
+        lat = np.array([(recv[k] - k) * 1e-6 for k in sent if k in recv])
+        lost = len(sent) - lat.size
+        return {"vehicle_steps_per_s": rate_hz, "sent": len(sent), "lost": lost,
+                "loss_pct": 100.0 * lost / max(1, len(sent)),
+                "latency_median_ms": float(np.median(lat)) if lat.size else float("nan"),
+                "latency_p99_ms": float(np.percentile(lat, 99)) if lat.size else float("nan"),
+                "achieved_publish_rate_hz": len(sent) / max(pub_s, 1e-9)}
+
+    def _settle(self, quiet_s: float = 1.0, max_s: float = 60.0) -> None:
+        t_end = time.monotonic() + max_s
+        n, t_last = -1, time.monotonic()
+        while time.monotonic() < t_end:
+            time.sleep(0.02)
+            if len(self.recv) != n:
+                n, t_last = len(self.recv), time.monotonic()
+            elif time.monotonic() - t_last > quiet_s:
+                return
+
+
+def _summary(rows: list[dict], kind: str) -> dict:
+    runs = [r for r in rows if r.get("topics") == kind and r.get("kind") == "run"]
+    return {"bench": "vehicle", "case": f"4 ws x 1 kHz, recording child, {kind} topics: {len(runs)} runs",
+            "topics": kind, "lost_total": int(sum(r["lost"] for r in runs)),
+            "sent_total": int(sum(r["sent"] for r in runs)),
+            "median_of_run_medians_ms": float(np.median([r["latency_median_ms"] for r in runs])),
+            "median_of_run_p99_ms": float(np.median([r["latency_p99_ms"] for r in runs])),
+            "worst_run_p99_ms": float(max(r["latency_p99_ms"] for r in runs)),
+            "runs_meeting_target": int(sum(r["target_met"] for r in runs))}
+
+
+def main(quick: bool = False) -> list[dict]:
+    runs, dur = (1, 2.0) if quick else (5, 10.0)
+    ramp_s = 1.0 if quick else 3.0
+    rates = (1000, 2000, 3000) if quick else (1000, 1500, 2000, 2500, 3000, 3500, 4000, 5000)
+    rows: list[dict] = []
+    start = BT._uptime()
+    print(f"start: {start} ({os.cpu_count()} cores; other jobs' load included in every figure)", flush=True)
+    cfg = C.NodeConfig.from_dict(C.load_yaml(C.default_config_path()))
+    vt = vehicle_templates(cfg)
+    pt = BT.pose_templates(cfg, True)
+    rows += _callback_us(vt, pt, 3 if quick else 10)
+    for r in rows:
+        print(r, flush=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        b = BR._Bench(tmp, "child", 1, geometry="table")
+        try:
+            b.templates = pt
+            v = VehicleIO(b, vt)
+            for k in range(runs):               # alternating: w v v w w v ...
+                order = ("wheelset", "vehicle") if k % 2 == 0 else ("vehicle", "wheelset")
+                for kind in order:
+                    load = os.getloadavg()[0]
+                    r = b.run(N_WS, 1000.0, dur) if kind == "wheelset" else v.run(1000.0, dur)
+                    r.update(bench="vehicle", kind="run", topics=kind, run=k + 1, load_1min=load,
+                             case=f"4 ws x 1 kHz, recording child, {kind} topics, run {k + 1}",
+                             target_met=bool(r["lost"] == 0 and r["latency_p99_ms"] <= 2.0))
+                    rows.append(r)
+                    print(f"run {k + 1} {kind:8s}: lost {r['lost']}/{r['sent']}, "
+                          f"median {r['latency_median_ms']:.2f} ms, p99 {r['latency_p99_ms']:.2f} ms "
+                          f"(load {load:.2f})", flush=True)
+            best = best_p99 = best_target = 0.0
+            for rate in rates:
+                r = v.run(float(rate), ramp_s)
+                ok = r["lost"] == 0 and r["latency_median_ms"] <= 20.0 and r["achieved_publish_rate_hz"] > 0.9 * rate
+                print(f"  ramp vehicle steps @ {rate:5.0f} Hz: median {r['latency_median_ms']:8.2f} ms, p99 "
+                      f"{r['latency_p99_ms']:8.2f} ms, lost {r['lost']} -> {'sustained' if ok else 'not sustained'} "
+                      f"({BT._uptime()})", flush=True)
+                if not ok:
+                    break
+                best, best_p99 = float(rate), r["latency_p99_ms"]
+                if r["latency_p99_ms"] <= 2.0:
+                    best_target = float(rate)
+            rows.append({"bench": "vehicle", "case": "highest sustained vehicle-step rate (4 wheelsets per step, "
+                         "recording child; no loss, median <= 20 ms)", "steps_per_s": best,
+                         "p99_ms_at_that_rate": best_p99, "highest_rate_with_p99_le_2ms": best_target,
+                         "wheelset_poses_per_s": best * N_WS, "load": BT._uptime()})
+            print(rows[-1], flush=True)
+        finally:
+            b.close()
+    s = {k: _summary(rows, k) for k in ("wheelset", "vehicle")}
+    rows += list(s.values())
+    rows.append({"bench": "vehicle", "case": "ratios vehicle / wheelset topics (same invocation, same node)",
+                 "run_p99_median": s["vehicle"]["median_of_run_p99_ms"] / s["wheelset"]["median_of_run_p99_ms"],
+                 "run_median_median": s["vehicle"]["median_of_run_medians_ms"]
+                 / s["wheelset"]["median_of_run_medians_ms"],
+                 "load_start": start, "load_end": BT._uptime()})
+    return rows
+
+
+if __name__ == "__main__":
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--quick", action="store_true")
+    t0 = time.perf_counter()
+    out = main(ap.parse_args().quick)
+    print()
+    for row in out:
+        if row.get("kind") != "run":
+            print(row)
+    print(f"total {time.perf_counter() - t0:.0f} s")
