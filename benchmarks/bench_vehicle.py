@@ -86,8 +86,14 @@ def _callback_us(vtemplates: list[bytes], ptemplates: list[bytes], rounds: int) 
         raw = T.node_config(BR.IDS, "cb", geometry="table")
         node = ContactNode(raw, context=ctx)
         stamp = time.time_ns()
-        tv, tp = [], []
+        tv, tp, tc = [], [], []
         n = len(vtemplates)
+        fast = node.fast
+        from mkpyaw_ros.engine.convert import pose_from_ros
+        from mkpyaw_ros.session import cdr
+
+        paper = [[pose_from_ros(v[:3], v[3:], node.cfg.limits).pose for v in cdr.decode_pose_array(t)[3]]
+                 for t in vtemplates]
         for r in range(rounds + 1):
             for k in range(n):
                 stamp += 1000
@@ -106,9 +112,14 @@ def _callback_us(vtemplates: list[bytes], ptemplates: list[bytes], rounds: int) 
                 for w, b in zip(BR.IDS, bufs):
                     node.on_pose_raw(w, b)
                 dt_p = time.perf_counter() - t
+                t = time.perf_counter()
+                for p in paper[k]:           # the compiled steps alone (what neither path can save)
+                    fast.hp.step(p.lateral_mm, p.vertical_mm, p.roll_rad, p.yaw_rad)
+                dt_c = time.perf_counter() - t
                 if r:
                     tv.append(dt_v)
                     tp.append(dt_p)
+                    tc.append(dt_c)
         served = sum(st.table_poses for st in node.state.values()) / max(
             1, sum(st.table_poses + st.general_poses for st in node.state.values()))
         node.destroy_node()
@@ -116,14 +127,18 @@ def _callback_us(vtemplates: list[bytes], ptemplates: list[bytes], rounds: int) 
         rclpy.try_shutdown(context=ctx)
     rows = []
     for label, ts in (("one vehicle step (on_vehicle_raw, 1 publish)", tv),
-                      ("4 pose callbacks (on_pose_raw, 12 publishes)", tp)):
+                      ("4 pose callbacks (on_pose_raw, 12 publishes)", tp),
+                      ("the 4 compiled HotPath steps alone", tc)):
         a = np.array(ts) * 1e6
         rows.append({"bench": "vehicle", "case": f"in-process, 4 wheelsets on the hunting cycle: {label}",
                      "median_us": float(np.median(a)), "mean_us": float(np.mean(a)),
                      "p99_us": float(np.percentile(a, 99)), "steps": int(a.size), "table_path_share": served,
                      "load": BT._uptime()})
-    rows.append({"bench": "vehicle", "case": "in-process ratio vehicle step / 4 pose callbacks (mean)",
-                 "ratio": rows[0]["mean_us"] / rows[1]["mean_us"]})
+    rows.append({"bench": "vehicle", "case": "in-process: vehicle step / 4 pose callbacks; Python around the "
+                 "compiled steps (median - compiled median)", "ratio_mean": rows[0]["mean_us"] / rows[1]["mean_us"],
+                 "ratio_median": rows[0]["median_us"] / rows[1]["median_us"],
+                 "vehicle_python_us": rows[0]["median_us"] - rows[2]["median_us"],
+                 "wheelset_python_us": rows[1]["median_us"] - rows[2]["median_us"]})
     return rows
 
 
@@ -225,8 +240,8 @@ def _summary(rows: list[dict], kind: str) -> dict:
 
 def main(quick: bool = False) -> list[dict]:
     runs, dur = (1, 2.0) if quick else (5, 10.0)
-    ramp_s = 1.0 if quick else 3.0
-    rates = (1000, 2000, 3000) if quick else (1000, 1500, 2000, 2500, 3000, 3500, 4000, 5000)
+    ramp_s = 1.0 if quick else 2.0
+    rates = (250, 500, 1000, 2000) if quick else (100, 250, 500, 750, 1000, 1500, 2000, 3000, 4000)
     rows: list[dict] = []
     start = BT._uptime()
     print(f"start: {start} ({os.cpu_count()} cores; other jobs' load included in every figure)", flush=True)
