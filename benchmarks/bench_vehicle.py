@@ -14,11 +14,12 @@ contact, 40 poses); in a vehicle step wheelset j is 10 poses further on the cycl
   PoseStamped in, 12000 messages out per second) and vehicle topic (1000 PoseArray in, 1000 VehicleContact
   out): lost, median / p99 latency (publish to receipt of the answer; for the wheelset topics per pose),
   the load average before each run;
-- the highest sustained vehicle-step rate of the process (ramp; no loss, median <= 20 ms; and the highest
-  with p99 <= 2 ms).
+- both on the hunting cycle and on bench_ros's one served pose (every wheelset; the table path's ceiling);
+- the highest sustained vehicle-step rate of the process on each pose set (ramp; no loss, median <= 20 ms;
+  and the highest with p99 <= 2 ms).
 
-Usage: ``nice -n 5 .venv/bin/python benchmarks/bench_vehicle.py [--quick]`` (~3 min on 2 cores; ``--quick``
-~1 min); ``main(quick) -> list[dict]`` (run_all.py area "vehicle").  Timings are not pass/fail: compare
+Usage: ``nice -n 5 .venv/bin/python benchmarks/bench_vehicle.py [--quick]`` (~8 min on 2 cores; ``--quick``
+~1.5 min); ``main(quick) -> list[dict]`` (run_all.py area "vehicle").  Timings are not pass/fail: compare
 within one run, and read them with the load printed beside them.
 """
 from __future__ import annotations
@@ -47,8 +48,9 @@ N_WS = 4
 PHASE = 10       # wheelset j of a vehicle step is PHASE poses further on the hunting cycle
 
 
-def vehicle_templates(cfg: C.NodeConfig, n: int = BT.CYCLE) -> list[bytes]:
-    """Serialised PoseArray of the hunting cycle: step k has wheelset j at cycle pose (k + PHASE j) mod n."""
+def vehicle_templates(cfg: C.NodeConfig, cycle: bool = True, n: int = BT.CYCLE) -> list[bytes]:
+    """Serialised PoseArray: ``cycle`` the hunting cycle, step k with wheelset j at cycle pose (k + PHASE j)
+    mod n; else one step with every wheelset at bench_ros's one served pose (lateral 2 mm, yaw 0.005 rad)."""
     from geometry_msgs.msg import Pose, PoseArray
     from rclpy.serialization import serialize_message
 
@@ -56,9 +58,11 @@ def vehicle_templates(cfg: C.NodeConfig, n: int = BT.CYCLE) -> list[bytes]:
 
     eng = ContactEngine(cfg, warm_up=False)
     cyc = []
-    for k in range(n):
+    for k in range(n if cycle else 1):
         a = 2.0 * math.pi * k / n
-        cyc.append(pose_to_ros(eng.nominal_pose(5.0 * math.sin(a), 0.01 * math.cos(a), 0.1)))
+        p = eng.nominal_pose(5.0 * math.sin(a), 0.01 * math.cos(a), 0.1) if cycle else eng.nominal_pose(2.0, 0.005, 0.1)
+        cyc.append(pose_to_ros(p))
+    n = len(cyc)
     out = []
     for k in range(n):
         m = PoseArray()
@@ -227,10 +231,10 @@ class VehicleIO:
                 return
 
 
-def _summary(rows: list[dict], kind: str) -> dict:
-    runs = [r for r in rows if r.get("topics") == kind and r.get("kind") == "run"]
-    return {"bench": "vehicle", "case": f"4 ws x 1 kHz, recording child, {kind} topics: {len(runs)} runs",
-            "topics": kind, "lost_total": int(sum(r["lost"] for r in runs)),
+def _summary(rows: list[dict], kind: str, poses: str) -> dict:
+    runs = [r for r in rows if r.get("topics") == kind and r.get("kind") == "run" and r.get("poses_set") == poses]
+    return {"bench": "vehicle", "case": f"4 ws x 1 kHz, recording child, {kind} topics, {poses}: {len(runs)} runs",
+            "topics": kind, "poses_set": poses, "lost_total": int(sum(r["lost"] for r in runs)),
             "sent_total": int(sum(r["sent"] for r in runs)),
             "median_of_run_medians_ms": float(np.median([r["latency_median_ms"] for r in runs])),
             "median_of_run_p99_ms": float(np.median([r["latency_p99_ms"] for r in runs])),
@@ -248,53 +252,65 @@ def main(quick: bool = False) -> list[dict]:
     cfg = C.NodeConfig.from_dict(C.load_yaml(C.default_config_path()))
     vt = vehicle_templates(cfg)
     pt = BT.pose_templates(cfg, True)
+    sets = {"hunting cycle": (pt, vt),
+            "one served pose": (BT.pose_templates(cfg, False), vehicle_templates(cfg, False))}
     rows += _callback_us(vt, pt, 3 if quick else 10)
     for r in rows:
         print(r, flush=True)
     with tempfile.TemporaryDirectory() as tmp:
         b = BR._Bench(tmp, "child", 1, geometry="table")
         try:
-            b.templates = pt
             v = VehicleIO(b, vt)
-            for k in range(runs):               # alternating: w v v w w v ...
-                order = ("wheelset", "vehicle") if k % 2 == 0 else ("vehicle", "wheelset")
-                for kind in order:
-                    load = os.getloadavg()[0]
-                    r = b.run(N_WS, 1000.0, dur) if kind == "wheelset" else v.run(1000.0, dur)
-                    r.update(bench="vehicle", kind="run", topics=kind, run=k + 1, load_1min=load,
-                             case=f"4 ws x 1 kHz, recording child, {kind} topics, run {k + 1}",
-                             target_met=bool(r["lost"] == 0 and r["latency_p99_ms"] <= 2.0))
-                    rows.append(r)
-                    print(f"run {k + 1} {kind:8s}: lost {r['lost']}/{r['sent']}, "
-                          f"median {r['latency_median_ms']:.2f} ms, p99 {r['latency_p99_ms']:.2f} ms "
-                          f"(load {load:.2f})", flush=True)
-            best = best_p99 = best_target = 0.0
-            for rate in rates:
-                r = v.run(float(rate), ramp_s)
-                ok = r["lost"] == 0 and r["latency_median_ms"] <= 20.0 and r["achieved_publish_rate_hz"] > 0.9 * rate
-                print(f"  ramp vehicle steps @ {rate:5.0f} Hz: median {r['latency_median_ms']:8.2f} ms, p99 "
-                      f"{r['latency_p99_ms']:8.2f} ms, lost {r['lost']} -> {'sustained' if ok else 'not sustained'} "
-                      f"({BT._uptime()})", flush=True)
-                if not ok:
-                    break
-                best, best_p99 = float(rate), r["latency_p99_ms"]
-                if r["latency_p99_ms"] <= 2.0:
-                    best_target = float(rate)
-            rows.append({"bench": "vehicle", "case": "highest sustained vehicle-step rate (4 wheelsets per step, "
-                         "recording child; no loss, median <= 20 ms)", "steps_per_s": best,
-                         "p99_ms_at_that_rate": best_p99, "highest_rate_with_p99_le_2ms": best_target,
-                         "wheelset_poses_per_s": best * N_WS, "load": BT._uptime()})
-            print(rows[-1], flush=True)
+            for label, (ptpl, vtpl) in sets.items():
+                b.templates, v.templates = ptpl, vtpl
+                for k in range(runs):               # alternating: w v v w w v ...
+                    order = ("wheelset", "vehicle") if k % 2 == 0 else ("vehicle", "wheelset")
+                    for kind in order:
+                        load = os.getloadavg()[0]
+                        r = b.run(N_WS, 1000.0, dur) if kind == "wheelset" else v.run(1000.0, dur)
+                        r.update(bench="vehicle", kind="run", topics=kind, poses_set=label, run=k + 1, load_1min=load,
+                                 case=f"4 ws x 1 kHz, recording child, {kind} topics, {label}, run {k + 1}",
+                                 target_met=bool(r["lost"] == 0 and r["latency_p99_ms"] <= 2.0))
+                        rows.append(r)
+                        print(f"{label}, run {k + 1} {kind:8s}: lost {r['lost']}/{r['sent']}, "
+                              f"median {r['latency_median_ms']:.2f} ms, p99 {r['latency_p99_ms']:.2f} ms "
+                              f"(load {load:.2f})", flush=True)
+            for label, (_, vtpl) in sets.items():
+                v.templates = vtpl
+                rows.append(_ramp(v, rates, ramp_s, label))
+                print(rows[-1], flush=True)
         finally:
             b.close()
-    s = {k: _summary(rows, k) for k in ("wheelset", "vehicle")}
-    rows += list(s.values())
-    rows.append({"bench": "vehicle", "case": "ratios vehicle / wheelset topics (same invocation, same node)",
-                 "run_p99_median": s["vehicle"]["median_of_run_p99_ms"] / s["wheelset"]["median_of_run_p99_ms"],
-                 "run_median_median": s["vehicle"]["median_of_run_medians_ms"]
-                 / s["wheelset"]["median_of_run_medians_ms"],
-                 "load_start": start, "load_end": BT._uptime()})
+    for label in sets:
+        s = {k: _summary(rows, k, label) for k in ("wheelset", "vehicle")}
+        rows += list(s.values())
+        rows.append({"bench": "vehicle", "case": f"ratios vehicle / wheelset topics, {label} (same invocation, "
+                     "same node)",
+                     "run_p99_median": s["vehicle"]["median_of_run_p99_ms"] / s["wheelset"]["median_of_run_p99_ms"],
+                     "run_median_median": s["vehicle"]["median_of_run_medians_ms"]
+                     / s["wheelset"]["median_of_run_medians_ms"],
+                     "load_start": start, "load_end": BT._uptime()})
     return rows
+
+
+def _ramp(v: VehicleIO, rates: tuple, ramp_s: float, label: str) -> dict:
+    """Raise the vehicle-step rate until it is not sustained (loss, median > 20 ms, publisher late)."""
+    best = best_p99 = best_target = 0.0
+    for rate in rates:
+        r = v.run(float(rate), ramp_s)
+        ok = r["lost"] == 0 and r["latency_median_ms"] <= 20.0 and r["achieved_publish_rate_hz"] > 0.9 * rate
+        print(f"  ramp vehicle steps, {label} @ {rate:5.0f} Hz: median {r['latency_median_ms']:8.2f} ms, p99 "
+              f"{r['latency_p99_ms']:8.2f} ms, lost {r['lost']} -> {'sustained' if ok else 'not sustained'} "
+              f"({BT._uptime()})", flush=True)
+        if not ok:
+            break
+        best, best_p99 = float(rate), r["latency_p99_ms"]
+        if r["latency_p99_ms"] <= 2.0:
+            best_target = float(rate)
+    return {"bench": "vehicle", "case": f"highest sustained vehicle-step rate, {label} (4 wheelsets per step, "
+            "recording child; no loss, median <= 20 ms)", "poses_set": label, "steps_per_s": best,
+            "p99_ms_at_that_rate": best_p99, "highest_rate_with_p99_le_2ms": best_target,
+            "wheelset_poses_per_s": best * N_WS, "load": BT._uptime()}
 
 
 if __name__ == "__main__":
