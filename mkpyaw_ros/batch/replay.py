@@ -254,19 +254,18 @@ def session_cases(session: Session, *, kvm_options: Optional[dict[str, Any]] = N
         for k, r in enumerate(msg.wheelsets if vehicle else (msg,)):
             ws = str(r.wheelset_id)
             stamp = _stamp_ns(r.header)
-            # a vehicle element: pose k of the PoseArray with that stamp; else the wheelset's pose
-            cands = arrays.get(stamp) if vehicle else poses.get(ws, {}).get(stamp)
+            if vehicle:
+                # pose k of a PoseArray with that stamp the node took as a whole; the answer to one it rejected
+                # as a whole (whose stamp may be another step's) has no pose
+                cands = [] if r.left.message.startswith(VEHICLE_REJECTED) else \
+                    [(t, ps[k]) for t, ps in arrays.get(stamp, []) if ps is not None and k < len(ps)]
+            else:
+                cands = poses.get(ws, {}).get(stamp)
             if not cands:
                 unmatched += 1
                 continue
             before = [c for c in cands if c[0] <= m.log_time_ns]
             pose = (before[-1] if before else cands[0])[1]
-            if vehicle:
-                # the answer to a PoseArray rejected as a whole (its stamp may be another step's): no pose
-                if pose is None or k >= len(pose) or r.left.message.startswith(VEHICLE_REJECTED):
-                    unmatched += 1
-                    continue
-                pose = pose[k]
             setup = setups[max(0, bisect.bisect_right(times, m.log_time_ns) - 1)]
             rec = tuple((side, int(w.status), float(w.approach), float(w.normal_force), float(w.max_pressure),
                          len(w.patches)) for side, w in (("left", r.left), ("right", r.right)))
