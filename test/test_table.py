@@ -268,6 +268,84 @@ def test_window_scan_equals_a_scan_over_all_points(wheel):
         assert np.median(skipped) > 0.5
 
 
+@pytest.mark.parametrize("wheel", ["S1002", "measured_wheel_Car7216"])
+def test_axis_span_equals_the_whole_window_axis(wheel, s1002, car7216):
+    """The main axis built only on the nodes whose profile segment's lower bound of dz (linear part minus
+    the largest Bessel term, ``locus._node_span``) lies below the approach gives the SAME results, to the
+    bit, as the axis on the whole window: every field of both wheels and the served / fallback decision, on
+    random poses (both modes of the approach, rigid contact and lifted / pressed wheels, roll off rigid
+    contact, two-point poses among them); and it leaves most of the window's nodes unbuilt."""
+    cg, tg, _ = s1002 if wheel == "S1002" else car7216
+    rng = np.random.default_rng(11)
+    pairs = [(HotPath(tg, MODEL, fixed_approach_mm=fx, axis_span=True),
+              HotPath(tg, MODEL, fixed_approach_mm=fx, axis_span=False)) for fx in (DELTA, None)]
+    served = unbuilt = 0
+    shares = []
+    for k in range(300):
+        Y, psi = rng.uniform(-7.0, 7.0), rng.uniform(-0.055, 0.055)
+        rc = cg.rigid_contact(Y, psi)
+        Z = rc.vertical_mm + rng.uniform(-0.2, 0.3)
+        phi = rc.roll_rad + (rng.uniform(-1e-3, 1e-3) if k % 3 == 0 else 0.0)
+        span, whole = pairs[k % 2]
+        ok = span.step(Y, Z, phi, psi)
+        assert ok == whole.step(Y, Z, phi, psi), (k, Y, psi)
+        served += ok
+        for side in ("left", "right"):
+            assert np.array_equal(span.result[side], whole.result[side]), (k, Y, psi, side)
+            if ok and span.result[side][W_NP] == 1:
+                ax = span._part[side]["axis"]
+                m = int(span._part[side]["info"][13])
+                shares.append(float(np.isinf(ax[2, :m]).mean()))
+                unbuilt += shares[-1] > 0.0
+    assert served > 150 and unbuilt > 100
+    assert np.median(shares) > 0.4, np.median(shares)
+
+
+def test_flat_side_lanes_are_the_split_rule():
+    """models/kernel.py ``_sides`` (both sides of the near-field theta split as flat, padded lanes with the
+    inline log, vectorised) is the split rule as written per node and side (the former loop with libm's
+    log, written out here) to rounding, for the 8 / 5 / 3-node rules, targets inside and outside the
+    strip, singular points inside the strip and clamped to the strip's ends (th0 = +-pi/2)."""
+    from numba import njit
+
+    from mkpyaw_ros.models import kernel as KN
+
+    @njit(fastmath=True, error_model="numpy")
+    def per_node(A, c, u1, u2, th0, w0, t, w):
+        if u2 <= 0.0:
+            u1, u2 = -u2, -u1
+        s = np.zeros(2)
+        for k in range(t.shape[0]):
+            q = t[k] * t[k]
+            wk = w[k] * 2.0 * t[k]
+            for side in range(2):
+                sp = (0.5 * math.pi if side == 0 else -0.5 * math.pi) - th0
+                st = KN._sin_half_range(th0 + sp * q)
+                X2 = max((A * st + c) ** 2, 1e-300)
+                ct = math.sqrt(max(1.0 - st * st, 0.0))
+                r1, r2 = math.sqrt(u1 * u1 + X2), math.sqrt(u2 * u2 + X2)
+                L = math.log((u2 + r2) * (r1 - u1) / X2) if u1 < 0.0 else math.log((u2 + r2) / (u1 + r1))
+                s[side] += wk * ct * (A * ct - w0) * L * abs(sp)
+        return (s[0] + s[1]) * A
+
+    rng = np.random.default_rng(5)
+    worst = 0.0
+    for lanes, t, w in ((KN._L8, KN._T8, KN._W8), (KN._L5, KN._T5, KN._W5), (KN._L3, KN._T3, KN._W3)):
+        assert lanes.shape[1] % 4 == 0 and lanes.shape[1] >= 2 * t.size
+        for k in range(3000):
+            A = rng.uniform(0.5, 8.0)
+            c = A * (rng.uniform(-1.5, 1.5) if k % 5 else rng.choice([-1.0, 1.0]))
+            off, h = A * rng.uniform(-0.4, 0.4), A * rng.uniform(0.02, 0.5)
+            u1, u2 = off - 0.5 * h, off + 0.5 * h
+            th0 = math.asin(min(max(-c / A, -1.0), 1.0))
+            w0 = math.sqrt(A * A - c * c) if abs(c) < A else 0.0
+            ref = per_node(A, c, u1, u2, th0, w0, t, w)
+            got = KN._sides(A, c, u1, u2, th0, w0, lanes)
+            scale = A * A * abs(u2 - u1)       # the size of the strip integral (mm^2 per mm of v)
+            worst = max(worst, abs(got - ref) / scale)
+    assert worst < 1e-13, worst
+
+
 def test_fast_log_is_within_one_ulp_of_numpy():
     """models/fastlog.py: ln(x) to <= 1 ulp over the whole float range (subnormals too) and libm's values
     at 0, inf, negative and NaN arguments; the far-field strip rule that uses it (models/kernel.py ``_far``,

@@ -306,6 +306,52 @@ def wheel_analysis(prof, par, work, axis, mins, info):
               i0, par, axis, mins, info)
 
 
+AXIS_SPAN_MARGIN = 4     # nodes built beyond the span a lower bound allows (the crop's 2, grid rounding)
+AXIS_LEVEL_SLACK_MM = 1e-7
+
+
+@njit(cache=True, inline="always")
+def _node_span(dz, yd0, lo, hi, kf, m, dy, yc, dzc, ict, par):
+    """Axis nodes [qa, qb] (of the m nodes from kf) that can have f below a level, on a monotone locus:
+    par[11] = 1 -> f < par[12] (mm, the region's approach in its plane, dz level dzc + par[12] / cos),
+    2 -> dz below the absolute level par[12] (mm); else (or a shorter par) all nodes.  A node on the profile
+    segment [j, j+1] interpolates dz linearly plus the Bessel term c2 d2z with c2 = w (w - 1) / 4 in
+    [-1/16, 0], so its dz >= min(dz_j, dz_j+1) - max(d2z, 0) / 16: only segments whose bound lies below the
+    level hold such nodes; AXIS_SPAN_MARGIN nodes more on each side (the crop keeps two beyond f < delta, a
+    zone's edge one).  Every node in the span is the full axis' node to the bit; outside it f >= the level
+    (docs/table.md "The hot path")."""
+    if par.size < 13 or m <= 0:
+        return 0, m - 1
+    kind = par[11]
+    if kind == 1.0:
+        lev = dzc + par[12] * ict
+    elif kind == 2.0:
+        lev = par[12]
+    else:
+        return 0, m - 1
+    lev += AXIS_LEVEL_SLACK_MM + 1e-12 * abs(lev)
+    ja = -1
+    jb = -1
+    for j in range(lo, hi):
+        jm = j - 1 if j > lo else j
+        jp = j + 2 if j + 2 <= hi else j + 1
+        d2z = (dz[jm] - dz[j] - dz[j + 1] + dz[jp]) if (jm < j and jp > j + 1) else 0.0
+        bnd = min(dz[j], dz[j + 1]) - 0.0625 * max(d2z, 0.0)
+        if bnd < lev:
+            if ja < 0:
+                ja = j
+            jb = j
+    if ja < 0:
+        return m, -1           # no node below the level
+    qa = 0
+    qb = m - 1
+    if ja > lo:
+        qa = max(int(math.floor((yd0[ja] - yc) * ict / dy)) - kf - AXIS_SPAN_MARGIN, 0)
+    if jb < hi - 1:
+        qb = min(int(math.ceil((yd0[jb + 1] - yc) * ict / dy)) - kf + AXIS_SPAN_MARGIN, m - 1)
+    return qa, qb
+
+
 @njit(cache=True, error_model="numpy", fastmath=FASTMATH)
 def _analysis(yw, R, t, xd0, yd0, zd0, dz, phi, psi, dy, threshold, forced, n, i0, par, axis, mins, info):
     """The part of ``wheel_kernel`` after the locus: i0 = index of the smallest dz (-1: none finite)."""
@@ -380,12 +426,17 @@ def _analysis(yw, R, t, xd0, yd0, zd0, dz, phi, psi, dy, threshold, forced, n, i
     if m > axis.shape[1]:
         m = axis.shape[1]
     if mono:
+        qa, qb = _node_span(dz, yd0, lo, hi, kf, m, dy, yc, dzc, ict, par)
         j = lo
         for q in range(m):
             y = (kf + q) * dy
             yt = yc + y * ct
             while j < hi - 1 and yd0[j + 1] <= yt:
                 j += 1
+            if q < qa or q > qb:       # f >= the approach here (``_node_span``): not built
+                axis[0, q] = y
+                axis[2, q] = np.inf
+                continue
             w = (yt - yd0[j]) / (yd0[j + 1] - yd0[j])
             if w < 0.0:
                 w = 0.0

@@ -80,14 +80,15 @@ def _wheel(prof, rz, par, work, axis, mins, info, crop, crop2, sg, R0, h, s_clim
            tab, P0, dP, nP, F0, dF, nF, w0, wstep, seg, rmin, lb, seg_done, Y, Z, phi, psi, fixed_delta,
            eps, clip, correction, yaw, xd_scaled, strip_mm, min_strips, max_strips, coupled, order,
            gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, prominence, merge_mm, gap3d, one_region, threshold,
-           min_prominence, full, res):
+           min_prominence, axis_span, full, res):
     """One wheel: geometry, model and SI results into res (layout W_* then N_PATCH per patch); returns 0,
     FALLBACK or RETRY (run again with ``full``: the whole profile instead of the window).  fixed_delta > 0:
     prescribed approach (mm); <= 0: the pose's penetration.  gap3d: R(y) rescaled by the table's curvature;
     one_region: the model solves every contact region in its own plane (contact points: locus minima within
     the multi-point threshold, ``threshold`` mm or twice the approach when that is deeper, kept by the
     ``min_prominence`` rule): two of them are solved as ``geometry.regions.regions`` does where it keeps
-    them apart (``_two_regions``), more fall back."""
+    them apart (``_two_regions``), more fall back.  axis_span: build the main axis only on the nodes that
+    can have f below the approach (the same results to the bit; False: the whole window's axis)."""
     Yk, phik, psik = sg * Y, sg * phi, sg * psi
     Zc = -R0 + Z
     par[0] = Yk
@@ -96,6 +97,9 @@ def _wheel(prof, rz, par, work, axis, mins, info, crop, crop2, sg, R0, h, s_clim
     par[3] = psik
     par[7] = 2.0 * fixed_delta if one_region and fixed_delta > threshold else threshold
     par[8] = -1.0
+    # the main axis only where f can be below the approach (``locus._node_span``; axis_span False: all of it)
+    par[11] = (1.0 if fixed_delta > 0.0 else 2.0) if axis_span else 0.0
+    par[12] = fixed_delta if fixed_delta > 0.0 else 0.0      # penetration: f < delta <=> dz < 0
     npf = prof.shape[1]
     a, b, reach = _window(prof, rz, par, work, seg, rmin, lb, seg_done, fixed_delta)
     if full:
@@ -237,11 +241,11 @@ def _encode_wheel(buf, pos, side, res, msgs, msg_off, scratch):
 # n, nr, ns, nb (profile points, rail nodes, segments, rail blocks) in the int64 array ``lay``
 _PARTS = ("prof", "rz", "par", "work", "axis", "mins", "info", "crop", "seg", "rmin", "lb", "done", "sc", "res",
           "crop2")
-_N_SC = 13     # sc: sg, R0, h, s_climb, flange_angle, P0, dP, nP, F0, dF, nF, w0, wstep
+_N_SC = 14     # sc: sg, R0, h, s_climb, flange_angle, P0, dP, nP, F0, dF, nF, w0, wstep, axis_span
 
 
 def _part_shapes(n: int, nr: int, ns: int, nb: int) -> tuple:
-    return ((3, n), (nr,), (11,), (4, n), (6, n + 2), (n, 9), (17,), (6, n + 2), (ns, 8), (nb,), (ns,), (ns,),
+    return ((3, n), (nr,), (13,), (4, n), (6, n + 2), (n, 9), (17,), (6, n + 2), (ns, 8), (nb,), (ns,), (ns,),
             (_N_SC,), (RES_SIZE,), (6, n + 2))
 
 
@@ -262,12 +266,13 @@ def _side(arena, tab, lay, Y, Z, phi, psi, fixed_delta, mp, gl_t, gl_w, leg_T, t
     sc = arena[o[12]:o[12] + _N_SC]
     r = RETRY
     for full in (False, True):
-        r = _wheel(prof, arena[o[1]:o[1] + nr], arena[o[2]:o[2] + 11], work, axis, mins, arena[o[6]:o[6] + 17], crop,
+        r = _wheel(prof, arena[o[1]:o[1] + nr], arena[o[2]:o[2] + 13], work, axis, mins, arena[o[6]:o[6] + 17], crop,
                    crop2, sc[0], sc[1], sc[2], sc[3], sc[4], tab, sc[5], sc[6], int(sc[7]), sc[8], sc[9], int(sc[10]),
                    sc[11], sc[12], seg, arena[o[9]:o[9] + nb], arena[o[10]:o[10] + ns], arena[o[11]:o[11] + ns],
                    Y, Z, phi, psi, fixed_delta, eps, clip, correction, yaw, xd_scaled, strip_mm, min_strips,
                    max_strips, coupled, order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, prominence,
-                   merge_mm, gap3d, one_region, threshold, min_prominence, full, arena[o[13]:o[13] + RES_SIZE])
+                   merge_mm, gap3d, one_region, threshold, min_prominence, sc[13] != 0.0, full,
+                   arena[o[13]:o[13] + RES_SIZE])
         if r != RETRY:
             return r
     return FALLBACK
@@ -324,6 +329,10 @@ class HotPath:
         The WheelsetContact ``mode`` string.
     max_message : int
         Size of the CDR buffer (bytes).
+    axis_span : bool
+        Build the main axis only on the nodes that can lie below the approach (``locus._node_span``; the
+        results are the same to the bit, ``test_axis_span_equals_the_whole_window_axis``); False: on the
+        whole window, as before.
     **options
         Options of ``mkp_solver.solve_axis`` / ``solve_wheel`` (checked there: ``ModelOptionError``);
         ``secondary="local"`` and ``radius="rolling"`` are not on the hot path (ValueError).
@@ -331,7 +340,7 @@ class HotPath:
 
     def __init__(self, tg: Any, model: str = "mkp-yaw-3d", material: Any = None,
                  fixed_approach_mm: Optional[float] = None, mode: str = "penetration", max_message: int = 4096,
-                 **options: Any) -> None:
+                 axis_span: bool = True, **options: Any) -> None:
         from ..geometry import table as _table
         from ..materials import STEEL
         from . import mkp, mkp_solver, mkp_yaw, mkp_yaw_3d
@@ -377,11 +386,11 @@ class HotPath:
             part["prof"][:] = tb.prof
             part["rz"][:] = tb.rail.z_mm
             part["par"][:] = (0.0, 0.0, 0.0, 0.0, tb.rail.y0_start_mm, tb.rail.step_mm, cg.axis_dy_mm,
-                              cg.contact_threshold_mm, -1.0, -1.0, -1.0)
+                              cg.contact_threshold_mm, -1.0, -1.0, -1.0, 0.0, 0.0)
             part["seg"][:] = seg
             part["rmin"][:] = rmin
             part["sc"][:] = (-1.0 if side == "left" else 1.0, tb.R0, tb.h, tb.s_climb_mm, cg.flange_angle_rad, P0,
-                             dP, nP, F0, dF, nF, w0, wstep)
+                             dP, nP, F0, dF, nF, w0, wstep, 1.0 if axis_span else 0.0)
             lay = np.array(list(offs[:-1]) + [n, nr, seg.shape[0], rmin.size], np.int64)
             self._args.append((arena, d, lay))
             self.result[side] = part["res"]

@@ -227,6 +227,9 @@ def two_regions(prof, par, work, axis, mins, info, crop, crop2, a, b, sliced, re
     ct_s, st_s = math.cos(theta_O), math.sin(theta_O)
     rm = np.empty((2, 9))        # per region: its minimum (the one contact point of its geometry)
     edges = np.empty((2, 4))
+    if par[11] != 0.0:       # each region's axis where f_r < delta_r: dz below dzc_O + delta / cos(theta_O)
+        par[11] = 2.0
+        par[12] = dzc_O + delta / ct_O
     for k in range(2):
         lower = idx[k] < idx[1 - k]
         par[8] = idx[k]
@@ -315,6 +318,7 @@ def _one_plane(prof, par, work, axis, mins, info, crop, a, b, sliced, r2, sg, rg
     if sliced:
         return RETRY        # the group's axis is O's whole axis within its limits: the whole profile
     par[8] = -1.0
+    par[11] = 0.0           # the whole axis (the coupled rule reads it all)
     wheel_analysis(prof[:, a:b], par, work[:, a:b], axis, mins, info)     # O's axis again
     m = int(info[13])
     lo = np.inf

@@ -79,47 +79,63 @@ def _sin_half_range(x: float) -> float:
         1.0 / 362880.0 + x2 * (-1.0 / 39916800.0 + x2 * (1.0 / 6227020800.0)))))))
 
 
+def _side_lanes(t: np.ndarray, w: np.ndarray, lanes: int) -> np.ndarray:
+    """The Gauss-Legendre nodes (t, w on [0, 1]) of both sides of the theta split as ``lanes`` flat lanes for
+    ``_sides``: rows QA, QB, WA, WB with the node's angle th0 + (+-pi/2 - th0) t^2 = QA th0 + QB and its
+    weight 2 t w |+-pi/2 - th0| = WA + WB th0 (th0 in [-pi/2, pi/2]); the lanes beyond the 2 n nodes have
+    weight 0 (they add exact zeros), so that every rule is a multiple of 4 lanes and one branch-free loop
+    covers both sides (AVX2: four lanes per instruction)."""
+    out = np.zeros((4, lanes))
+    out[0, :] = 1.0
+    n = t.size
+    for side, sgn in enumerate((1.0, -1.0)):
+        q = t * t
+        wk = w * 2.0 * t
+        sl = slice(side * n, (side + 1) * n)
+        out[0, sl] = 1.0 - q
+        out[1, sl] = sgn * _HALF_PI * q
+        out[2, sl] = wk * _HALF_PI
+        out[3, sl] = -sgn * wk
+    return np.ascontiguousarray(out)
+
+
+_L8 = _side_lanes(_T8, _W8, 16)
+_L5 = _side_lanes(_T5, _W5, 12)
+_L3 = _side_lanes(_T3, _W3, 8)
+
+
 @njit(cache=True, fastmath=True, error_model="numpy")
-def _sides(A: float, c: float, u1: float, u2: float, th0: float, w0: float,
-           t: np.ndarray, w: np.ndarray) -> float:
+def _sides(A: float, c: float, u1: float, u2: float, th0: float, w0: float, lanes: np.ndarray) -> float:
     """Both sides of the theta split, theta = th0 + span t^2 with span = +-pi/2 - th0, of
     integral A cos(theta) (A cos(theta) - w0) F(A sin(theta) + c) dtheta  (singularity subtracted),
-    F = integral_{u1}^{u2} dv / sqrt(X^2 + v^2).  One loop over the nodes of both sides, the sign case
-    of the log ratio decided once per pair (u mirrored so that u2 > 0; F is even in v)."""
+    F = integral_{u1}^{u2} dv / sqrt(X^2 + v^2), on the flat lanes of ``_side_lanes`` (u mirrored so that
+    u2 > 0; F is even in v; the sign case of the log ratio decided once per pair).  One branch-free loop
+    with the inline ``fastlog.fast_log``: LLVM vectorises it (the former loop over nodes and sides with
+    libm's log: the same sum to rounding, 1.3x the time; ``test_table.test_flat_side_lanes_are_the_split_rule``)."""
     if u2 <= 0.0:
         u1, u2 = -u2, -u1
-    sp1 = _HALF_PI - th0
-    sp2 = -_HALF_PI - th0
     a1 = u1 * u1
     a2 = u2 * u2
-    strad = u1 < 0.0
-    s1 = 0.0
-    s2 = 0.0
-    for k in range(t.shape[0]):
-        tk = t[k]
-        q = tk * tk
-        wk = w[k] * 2.0 * tk
-        for side in range(2):
-            sp = sp1 if side == 0 else sp2
-            st = _sin_half_range(th0 + sp * q)
+    s = 0.0
+    if u1 < 0.0:     # the target inside the strip's lateral range: log((u2 + r2)(r1 - u1) / X^2)
+        for k in range(lanes.shape[1]):
+            st = _sin_half_range(lanes[0, k] * th0 + lanes[1, k])
             X = A * st + c
-            X2 = X * X
-            if X2 < 1e-300:
-                X2 = 1e-300
-            c2 = 1.0 - st * st
-            ct = math.sqrt(c2) if c2 > 0.0 else 0.0      # theta in [-pi/2, pi/2]: cos >= 0
+            X2 = max(X * X, 1e-300)
+            ct = math.sqrt(max(1.0 - st * st, 0.0))
             r1 = math.sqrt(a1 + X2)
             r2 = math.sqrt(a2 + X2)
-            if strad:
-                L = math.log((u2 + r2) * (r1 - u1) / X2)
-            else:
-                L = math.log((u2 + r2) / (u1 + r1))
-            v = wk * ct * (A * ct - w0) * L
-            if side == 0:
-                s1 += v
-            else:
-                s2 += v
-    return (s1 * abs(sp1) + s2 * abs(sp2)) * A
+            s += (lanes[2, k] + lanes[3, k] * th0) * ct * (A * ct - w0) * fast_log((u2 + r2) * (r1 - u1) / X2)
+    else:
+        for k in range(lanes.shape[1]):
+            st = _sin_half_range(lanes[0, k] * th0 + lanes[1, k])
+            X = A * st + c
+            X2 = max(X * X, 1e-300)
+            ct = math.sqrt(max(1.0 - st * st, 0.0))
+            r1 = math.sqrt(a1 + X2)
+            r2 = math.sqrt(a2 + X2)
+            s += (lanes[2, k] + lanes[3, k] * th0) * ct * (A * ct - w0) * fast_log((u2 + r2) / (u1 + r1))
+    return s * A
 
 
 def _cheb_u(n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -199,18 +215,18 @@ def strip_integral(A: float, c: float, u1: float, u2: float, order: int,
             if umin > 2.0 * (u2 - u1) and math.sqrt(dc * dc + umin * umin) > 0.5 * A:
                 order = 3
     if order == 8:
-        t, w = t8, w8
+        lanes = _L8
     elif order == 5:
-        t, w = t5, w5
+        lanes = _L5
     else:
-        t, w = t3, w3
+        lanes = _L3
     # subtract the weight at the singular point and integrate that part exactly (rectangle formula)
     w0 = 0.0
     exact = 0.0
     if abs(c) < A:
         w0 = math.sqrt(A * A - c * c)
         exact = w0 * _rect(c - A, c + A, u1, u2)
-    return exact + _sides(A, c, u1, u2, th0, w0, t, w)
+    return exact + _sides(A, c, u1, u2, th0, w0, lanes)
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
