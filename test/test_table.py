@@ -270,34 +270,50 @@ def test_window_scan_equals_a_scan_over_all_points(wheel):
 
 @pytest.mark.parametrize("wheel", ["S1002", "measured_wheel_Car7216"])
 def test_axis_span_equals_the_whole_window_axis(wheel, s1002, car7216):
-    """The main axis built only on the nodes whose profile segment's lower bound of dz (linear part minus
-    the largest Bessel term, ``locus._node_span``) lies below the approach gives the SAME results, to the
-    bit, as the axis on the whole window: every field of both wheels and the served / fallback decision, on
-    random poses (both modes of the approach, rigid contact and lifted / pressed wheels, roll off rigid
-    contact, two-point poses among them); and it leaves most of the window's nodes unbuilt."""
+    """``HotPath(axis_span=True)`` against ``axis_span=False`` (the former layout): the same served / fallback
+    decisions and patch counts and the same numbers on random poses (both modes of the approach, rigid contact
+    and lifted / pressed wheels, roll off rigid contact) and on a grid of two-point poses whose combined groups
+    (one plane) have minima exactly ``coupled_merge_mm`` apart (Car7216, Y 1.3 ... 2.4 mm).
+    - The main axis built only where a lower bound of dz (linear part minus the largest Bessel term,
+      ``locus._node_span``) allows f below the approach: one-plane wheels equal to the bit.
+    - A combined group solved on its nodes f < d plus two: equal to rounding (the interpolation origin), the
+      merge span counted in the whole restricted axis' step (without that, 1 patch instead of 2 there).
+    Most of the window's axis nodes are not built."""
     cg, tg, _ = s1002 if wheel == "S1002" else car7216
     rng = np.random.default_rng(11)
     pairs = [(HotPath(tg, MODEL, fixed_approach_mm=fx, axis_span=True),
               HotPath(tg, MODEL, fixed_approach_mm=fx, axis_span=False)) for fx in (DELTA, None)]
-    served = unbuilt = 0
-    shares = []
+    poses = []
     for k in range(300):
         Y, psi = rng.uniform(-7.0, 7.0), rng.uniform(-0.055, 0.055)
         rc = cg.rigid_contact(Y, psi)
-        Z = rc.vertical_mm + rng.uniform(-0.2, 0.3)
-        phi = rc.roll_rad + (rng.uniform(-1e-3, 1e-3) if k % 3 == 0 else 0.0)
-        span, whole = pairs[k % 2]
+        poses.append((k % 2, Y, rc.vertical_mm + rng.uniform(-0.2, 0.3),
+                      rc.roll_rad + (rng.uniform(-1e-3, 1e-3) if k % 3 == 0 else 0.0), psi))
+    for Y in np.arange(1.3, 2.401, 0.05):
+        for psi in (0.02, 0.03, 0.04, 0.05):
+            for sgn in (-1.0, 1.0):
+                rc = cg.rigid_contact(float(sgn * Y), psi)
+                poses.append((1, float(sgn * Y), rc.vertical_mm + DELTA, rc.roll_rad, psi))
+    served = exact = 0
+    shares = []
+    for mode, Y, Z, phi, psi in poses:
+        span, whole = pairs[mode]
         ok = span.step(Y, Z, phi, psi)
-        assert ok == whole.step(Y, Z, phi, psi), (k, Y, psi)
+        assert ok == whole.step(Y, Z, phi, psi), (mode, Y, psi)
         served += ok
+        if not ok:
+            continue
         for side in ("left", "right"):
-            assert np.array_equal(span.result[side], whole.result[side]), (k, Y, psi, side)
-            if ok and span.result[side][W_NP] == 1:
+            a, b = span.result[side], whole.result[side]
+            assert a[W_NP] == b[W_NP], (mode, Y, psi, side)
+            np.testing.assert_allclose(a, b, rtol=1e-8, atol=1e-12 * max(abs(b[W_N]), 1.0), err_msg=str((Y, psi)))
+            exact += bool(np.array_equal(a, b))
+            if a[W_NP] == 1:
                 ax = span._part[side]["axis"]
                 m = int(span._part[side]["info"][13])
                 shares.append(float(np.isinf(ax[2, :m]).mean()))
-                unbuilt += shares[-1] > 0.0
-    assert served > 150 and unbuilt > 100
+    # most wheels to the bit; the combined groups (the grid) to rounding: the group crop ran
+    assert served > 250 and served < exact < 2 * served, (served, exact)
     assert np.median(shares) > 0.4, np.median(shares)
 
 

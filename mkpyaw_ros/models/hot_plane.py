@@ -58,13 +58,17 @@ def crop_axis(axis, m, delta, sg, crop, edge):
 @njit(cache=True)
 def solve_plane(crop, n, delta, ct, st_out, sg, xO, yO, zO, mins, nmin, flange_angle, phik, psik, gap3d, tab,
                  cj, ck, cw, w0, wstep, eps, clip, correction, yaw, xd_scaled, strip_mm, min_strips, max_strips,
-                 coupled, order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, prominence, merge_mm, res, p0):
+                 coupled, order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, prominence, merge_mm, res, p0,
+                dy_merge=0.0):
     """The model in ONE contact plane (a region's cropped main axis ``crop[:, :n]``, output order, approach
     ``delta`` mm, origin (xO, yO, zO) kernel frame, angle with cos ``ct``, output sine ``st_out``): R(y)
     (for gap3d rescaled by the table's c R_w, ``mkp_core.gap_radius_scale``'s rule), ``mkp_core`` (and the
     coupled secondary rule), then per patch the SI fields of ``mkp_core.mkp_wheel`` / ``engine.convert``
     into res from patch slot p0 on; flange flags from the geometry's minima ``mins[:nmin]``.  Returns the
-    number of patches (0: none) or FALLBACK (more than MAX_PATCHES in all)."""
+    number of patches (0: none) or FALLBACK (more than MAX_PATCHES in all).  dy_merge > 0: the axis step (mm)
+    the coupled rule's merge span ``merge_mm / dy`` is counted in (that of the uncropped axis the general path
+    solves on: two minima exactly ``merge_mm`` apart are merged or not by the last bit of that step), else
+    this axis' own first step."""
     y = crop[0, :n]
     xd = crop[1, :n]
     f = crop[2, :n]
@@ -90,7 +94,7 @@ def solve_plane(crop, n, delta, ct, st_out, sg, xO, yO, zO, mins, nmin, flange_a
                 R[i] = Rn[i] / rho
     lev = np.zeros(0)
     if prominence > 0.0:
-        bas = basins_below(f, delta, prominence, eps * delta, merge_mm / (y[1] - y[0]))
+        bas = basins_below(f, delta, prominence, eps * delta, merge_mm / (dy_merge if dy_merge > 0.0 else y[1] - y[0]))
         if bas.shape[0] > 1:
             lev = coupled_levels(y, xd, f, R, delta, eps, clip, correction, yaw, xd_scaled, strip_mm, min_strips,
                                  max_strips, order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, bas)

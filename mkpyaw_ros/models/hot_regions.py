@@ -29,6 +29,7 @@ from .hot_plane import FALLBACK, MAX_PATCHES, N_PATCH, N_WHEEL, by_force, crop_a
 
 _plane_gap_error = njit(cache=True)(plane_gap_error)     # the one rule, compiled
 
+GROUP_CROP_NODES = 2    # a combined group's axis: the nodes f < approach plus this many on each side
 LIMIT_TIE_MM = 1e-9     # regions._combined's slack: a main-axis node this near a group limit is a tie
 RETRY = -2      # internal: a region reaches beyond the window; ``_side`` runs the wheel on the whole profile
 
@@ -318,7 +319,8 @@ def _one_plane(prof, par, work, axis, mins, info, crop, a, b, sliced, r2, sg, rg
     if sliced:
         return RETRY        # the group's axis is O's whole axis within its limits: the whole profile
     par[8] = -1.0
-    par[11] = 0.0           # the whole axis (the coupled rule reads it all)
+    crop_group = par[11] != 0.0     # HotPath(axis_span=True): the group's axis cropped to f < d
+    par[11] = 0.0           # the whole axis
     wheel_analysis(prof[:, a:b], par, work[:, a:b], axis, mins, info)     # O's axis again
     m = int(info[13])
     lo = np.inf
@@ -349,19 +351,44 @@ def _one_plane(prof, par, work, axis, mins, info, crop, a, b, sliced, r2, sg, rg
             n += 1
     if s1 - s0 < 2 or not (min(crop[2, 0], crop[2, s0]) >= d and min(crop[2, n - 1], crop[2, s1 - 1]) >= d):
         return FALLBACK     # too short, or a patch would reach the limits (the general path: a message)
+    # the solves: (0, n) and, when a node ties with a limit, (s0, s1) without the tying nodes; each counts the
+    # coupled rule's merge span in its own axis' first step (mkp_solver: merge_mm / axis.dy_mm)
+    nvar = 2 if (s0 > 0 or s1 < n) else 1
+    spans = np.empty((2, 3))
+    spans[0, 0], spans[0, 1], spans[0, 2] = 0, n, crop[0, 1] - crop[0, 0]
+    spans[1, 0], spans[1, 1], spans[1, 2] = s0, s1, crop[0, s0 + 1] - crop[0, s0]
+    if crop_group:
+        # the nodes f < d plus GROUP_CROP_NODES on each side give the same patches as the whole restricted axis
+        # (mkp_core and the coupled rule read nothing beyond a run's neighbours; the one far dependence is the
+        # merge span's step, kept above) when no limit node or tie is among them: both solves on that crop
+        ia = -1
+        ib = -1
+        for j in range(n):
+            if crop[2, j] < d:
+                if ia < 0:
+                    ia = j
+                ib = j
+        found = ia >= 0
+        ia = max(ia - GROUP_CROP_NODES, 0)
+        ib = min(ib + GROUP_CROP_NODES, n - 1)
+        if found and ia >= s0 and ib < s1:
+            for v in range(2):
+                spans[v, 0], spans[v, 1] = ia, ib + 1
+            if nvar == 2 and spans[1, 2] == spans[0, 2]:
+                nvar = 1
     pts = np.empty((2, 9))
     pts[0, :] = mins[0, :]
     pts[1, :] = mins[r2, :]
     st_out = math.sin(sg * theta_O)
     ref = np.empty(MAX_PATCHES + 1)
     npch = 0
-    for var in range(2 if (s0 > 0 or s1 < n) else 1):
-        i0, i1 = (0, n) if var == 0 else (s0, s1)
+    for var in range(nvar):
+        i0, i1 = int(spans[var, 0]), int(spans[var, 1])
         sub = crop[:, i0:i1]
         npch = solve_plane(sub, i1 - i0, d, ct_O, st_out, sg, info[5], info[6], info[7], pts, 2, flange_angle, phik,
                            psik, gap3d, tab, cj, ck, cw, w0, wstep, eps, clip, correction, yaw, xd_scaled, strip_mm,
                            min_strips, max_strips, coupled, order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3,
-                           prominence, merge_mm, res, 0)
+                           prominence, merge_mm, res, 0, spans[var, 2])
         if npch <= 0:
             return FALLBACK
         if var == 0:
