@@ -1,7 +1,8 @@
 """Hot-path cost of this tree against a base commit, side by side in one run (ratios).
 
 One wheel INCLUDING geometry, ``contact.solve_wheel(cg.wheel(pose, "right"), model, approach_mm=0.08)``,
-S1002 / 60E1 1:40, one-patch poses (the node's common case) and one two-patch pose, for MKP-YAW and KVM.
+S1002 / 60E1 1:40, one-patch poses (the node's common case) and one two-patch pose, for MKP-YAW and KVM, and
+the node's table hot path per wheel (``HotPath.step`` / 2, "hot-table").
 The base commit is exported with ``git archive`` into a temporary directory; worker processes of this
 tree and of the base alternate (A B A B ...), each timing blocks of calls after JIT warm-up, so a load
 burst of the shared machine hits both alike.  Reported: the median over the workers' block medians
@@ -24,8 +25,10 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 CASES = [(3.0, 0.02, "one patch, tread"), (0.0, 0.05, "one patch, yaw 0.05"), (5.25, 0.03, "two patches")]
-#: "node-default": the model of the tree's default node configuration (engine/config.py DEFAULTS)
-MODELS = ["node-default", "mkp-yaw", "kvm"]
+#: "node-default": the model of the tree's default node configuration (engine/config.py DEFAULTS);
+#: "hot-table": that model on the node's table hot path (``HotPath.step`` / 2: per wheel, both wheels in one call,
+#: mode "penetration" at rigid contact + 0.08 mm; the pose must be served in both trees)
+MODELS = ["node-default", "hot-table", "mkp-yaw", "kvm"]
 
 WORKER = r"""
 import json, statistics, sys, time
@@ -37,11 +40,22 @@ cases, models, n_fast, n_kvm, blocks = json.loads(sys.argv[1])
 w, r = load_wheel("S1002"), load_rail("60E1")
 cg = ContactGeometry(w, w, r, r)
 out = {}
+hp = None
+if "hot-table" in models:
+    from mkpyaw_ros.geometry.table import TabulatedGeometry, cached_table
+    from mkpyaw_ros.models.hot_path import HotPath
+    hp = HotPath(TabulatedGeometry(cg, cached_table(cg)[0]), DEFAULTS["model"])
 for Y, psi, label in cases:
     pose = cg.rigid_contact(Y, psi)
     for m in models:
         name = DEFAULTS["model"] if m == "node-default" else m
-        fn = lambda: solve_wheel(cg.wheel(pose, "right"), name, approach_mm=0.08)
+        if m == "hot-table":
+            P = (pose.lateral_mm, pose.vertical_mm + 0.08, pose.roll_rad, pose.yaw_rad)
+            if not hp.step(*P):
+                continue
+            fn = lambda: hp.step(*P)
+        else:
+            fn = lambda: solve_wheel(cg.wheel(pose, "right"), name, approach_mm=0.08)
         fn()
         n = n_kvm if m == "kvm" else n_fast
         meds = []
@@ -51,7 +65,7 @@ for Y, psi, label in cases:
                 t = time.perf_counter()
                 fn()
                 ts.append(time.perf_counter() - t)
-            meds.append(statistics.median(ts) * 1e6)
+            meds.append(statistics.median(ts) * 1e6 / (2.0 if m == "hot-table" else 1.0))
         out[label + "|" + m] = meds
 print(json.dumps(out))
 """
@@ -85,6 +99,8 @@ def main(quick: bool = False, base: str = "main") -> list[dict]:
                     times[name].setdefault(k, []).extend(v)
     rows = []
     for k in times["this"]:
+        if k not in times["base"]:
+            continue
         label, model = k.split("|")
         a, b = statistics.median(times["this"][k]), statistics.median(times["base"][k])
         rows.append({"bench": "hotpath", "case": label, "model": model, "this_us": a, "base_us": b,

@@ -222,10 +222,12 @@ def wheel_kernel(prof, rz, par, work, axis, mins, info):
     points, main axis on the uniform grid.  No allocation: results go to preallocated buffers.
 
     prof[3, n]: y_w, R_w, t = tan(delta_w) of the profile points.  rz: rail table.
-    par: (Y, Zc, phi, psi, r0, rstep, dy, threshold, forced[, basin_lo, basin_hi]): forced >= 0 puts
-    the origin at that profile index (a contact point in its own plane) and limits the axis to its
+    par: (Y, Zc, phi, psi, r0, rstep, dy, threshold, forced[, basin_lo, basin_hi[, span, level]]): forced >= 0
+    puts the origin at that profile index (a contact point in its own plane) and limits the axis to its
     basin of dz: between basin_lo and basin_hi (profile indices) when given (>= 0), else up to the
-    nearest maxima of dz on both sides.
+    nearest maxima of dz on both sides.  span 1 / 2 (the hot path): on a monotone locus only the axis nodes
+    that can have f below an approach ``level`` (mm, in the plane) / dz below the absolute ``level`` are
+    built, the others get f = +inf (``_node_span``).
     work[4, n]: x_d0, y_d0, z_d0, dz.  axis[6, n]: y, x_d, f, R_w, t, y_w on the axis grid
     (first ``info[13]`` columns).  mins[n, 9]: (y_w, x0, y0, z0, dz, t, R_w, index, z_r) of the
     minima (first row the global one; ``info[16]`` rows).  info[17]: see INFO_FIELDS (+ n_minima).

@@ -10,7 +10,8 @@ Per wheel (``_wheel``): the window of profile points that holds the contact (``_
 search ``geometry.locus_window.window_scan``, exact locus only where a lower bound of dz allows a point
 within reach; the whole profile when the crop comes near its ends), ``locus.wheel_analysis`` on it (the
 analysis part of the direct geometry's own compiled step ``wheel_kernel``: initial point, main axis,
-minima, on the locus values the search computed), the main axis cropped to the region f < delta (plus two
+minima, on the locus values the search computed; the axis built only on the nodes a lower bound of dz allows
+below the approach, ``locus._node_span``), the main axis cropped to the region f < delta (plus two
 nodes; the models see nothing else), R(y) = R_w / cos(theta_c), for "gap3d" rescaled on every run f < delta
 by the table's c R_w at ``mkp_core.radius_sample_indices`` (the same rule as ``mkp_core.gap_radius_scale``,
 with the curvature from ``geometry.table_kernel`` instead of a Newton solve per sample), ``mkp_core.mkp_core``

@@ -11,7 +11,8 @@ Method (docs/model-notes.md, decided by the accuracy test in test/test_models_ke
 - target inside or near the strip: xi = a_j sin(theta); theta is split at the log singularity
   theta* = asin(-c_j/a_j) (clamped to +-pi/2), the weight at the singular point is subtracted and
   integrated exactly (rectangle formula), and each side is integrated by Gauss-Legendre after the
-  substitution theta = theta* +- s t^2 (8 / 5 / 3 nodes per side);
+  substitution theta = theta* +- s t^2 (8 / 5 / 3 nodes per side; both sides as one padded loop of 16 / 12 / 8
+  lanes with an inline log, which vectorises: ``_sides``);
 - target at least 0.3 a_j outside the strip (``FAR_RULES``): the eta-integrated kernel is analytic in
   xi on [-a_j, a_j], so Gauss-Chebyshev of the 2nd kind on the exact weight sqrt(a_j^2 - xi^2) with
   12 / 8 / 6 / 4 nodes (0.3 / 0.5 / 1 / 2 a_j away) is both cheaper and more accurate than the split.
@@ -185,7 +186,9 @@ def strip_integral(A: float, c: float, u1: float, u2: float, order: int,
     order: 0 = choose by distance, 8/5/3 = that many nodes per side of the singular split.  Every order:
     a target at least 0.3 a_j outside the strip takes the far-field rule ``_far`` with 12 ... 4 nodes
     (FAR_RULES: per pair <= 1.2e-4 from the converged value, more accurate and cheaper than the
-    singular split there; docs/model-notes.md).
+    singular split there; docs/model-notes.md).  t8 ... w3: the split's Gauss nodes (``GAUSS``); the split
+    runs on the module's lanes built from the same nodes (``_side_lanes``), the arguments are kept for the
+    callers' signatures.
     """
     if A <= 0.0:
         return 0.0
