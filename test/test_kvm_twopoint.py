@@ -339,7 +339,7 @@ def test_prescribed_load_rows_agree_with_contact_patch_by_patch(mbench, referenc
         ours = sorted(res.patches, key=lambda p: abs(p.contact_angle_rad))
         theirs = sorted(refs, key=lambda r: abs(float(r["contact_angle_rad"])))
         assert len(ours) == len(theirs) == 2, Y
-        for k, (p, r) in enumerate(zip(ours, theirs)):
+        for p, r in zip(ours, theirs):
             assert abs(p.contact_angle_rad) == pytest.approx(abs(float(r["contact_angle_rad"])), abs=0.002), Y
             assert p.normal_force_N == pytest.approx(float(r["normal_force_N"]), rel=0.03), Y
             assert p.area_mm2 == pytest.approx(float(r["area_mm2"]), rel=0.05), Y
