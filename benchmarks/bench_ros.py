@@ -22,6 +22,7 @@ import sys
 import tempfile
 import threading
 import time
+from typing import Any
 
 import numpy as np
 
@@ -32,6 +33,55 @@ from mkpyaw_ros.ros import testing as T  # noqa: E402
 from mkpyaw_ros.engine.convert import pose_to_ros  # noqa: E402
 
 IDS = ["ws1", "ws2", "ws3", "ws4"]
+
+
+def paced_publish(n: int, rate_hz: float, bufs: list[bytearray], publishers: list,
+                  stamp: Any) -> tuple[list[int], float]:
+    """Publish step k = 0 .. n-1 at ``rate_hz`` from a thread: ``bufs[k % len(bufs)]`` on every callable of
+    ``publishers``, each message with a fresh strictly increasing ``time.time_ns()`` stamp (packed by
+    ``stamp.pack_into(buf, 4, sec, nanosec)``: the key its answer is matched by).
+
+    Returns
+    -------
+    tuple
+        ``(sent, publish_s)``: the stamps in publishing order (ns) and the wall time of publishing (s).
+    """
+    sent: list[int] = []
+    period = 1.0 / rate_hz
+
+    def publisher() -> None:
+        last = 0
+        t0 = time.perf_counter()
+        for k in range(n):
+            t_next = t0 + k * period
+            buf = bufs[k % len(bufs)]
+            while True:
+                d = t_next - time.perf_counter()
+                if d <= 0:
+                    break
+                time.sleep(d if d > 2e-4 else 0)
+            for pub in publishers:
+                t = max(time.time_ns(), last + 1)
+                last = t
+                stamp.pack_into(buf, 4, *divmod(t, 1_000_000_000))
+                sent.append(t)
+                pub(bytes(buf))
+
+    th = threading.Thread(target=publisher)
+    t_start = time.perf_counter()
+    th.start()
+    th.join()
+    return sent, time.perf_counter() - t_start
+
+
+def collect_latencies(recv: dict, sent: list[int], duration_s: float) -> np.ndarray:
+    """Wait (up to ``duration_s`` + 5 s) until ``recv`` ({stamp ns: receipt ns}, filled by a subscription)
+    holds every stamp of ``sent``; the latencies of the answered ones (ms, publish to receipt)."""
+    t_end = time.monotonic() + 5.0 + duration_s
+    while len(recv) < len(sent) and time.monotonic() < t_end:
+        time.sleep(0.01)
+    got = dict(recv)
+    return np.array([(got[k] - k) * 1e-6 for k in sent if k in got])
 
 
 def _compute_cost_ms(cfg: C.NodeConfig, n: int = 50) -> float:
@@ -191,44 +241,11 @@ class _Bench:
 
     def run(self, n_ws: int, rate_hz: float, duration_s: float) -> dict:
         self.settle(quiet_s=1.0)
-        sent: list[int] = []
         self.recv.clear()
         n = max(1, int(round(rate_hz * duration_s)))
-        period = 1.0 / rate_hz
-        pubs = [p.publish for p in self.pubs[:n_ws]]
-        bufs = [bytearray(t) for t in self.templates]
-        pack = self.stamp.pack_into
-
-        def publisher() -> None:
-            last = 0
-            t0 = time.perf_counter()
-            for k in range(n):
-                t_next = t0 + k * period
-                buf = bufs[k % len(bufs)]
-                while True:
-                    d = t_next - time.perf_counter()
-                    if d <= 0:
-                        break
-                    time.sleep(d if d > 2e-4 else 0)
-                for pub in pubs:
-                    t = time.time_ns()
-                    if t <= last:
-                        t = last + 1
-                    last = t
-                    pack(buf, 4, *divmod(t, 1_000_000_000))
-                    sent.append(t)
-                    pub(bytes(buf))
-
-        th = threading.Thread(target=publisher)
-        t_start = time.perf_counter()
-        th.start()
-        th.join()
-        pub_s = time.perf_counter() - t_start
-        t_end = time.monotonic() + 5.0 + duration_s
-        while len(self.recv) < len(sent) and time.monotonic() < t_end:
-            time.sleep(0.01)
-        recv = dict(self.recv)
-        lat = np.array([(recv[k] - k) * 1e-6 for k in sent if k in recv])
+        sent, pub_s = paced_publish(n, rate_hz, [bytearray(t) for t in self.templates],
+                                    [p.publish for p in self.pubs[:n_ws]], self.stamp)
+        lat = collect_latencies(self.recv, sent, duration_s)
         lost = len(sent) - lat.size
         return {"wheelsets": n_ws, "rate_hz_per_wheelset": rate_hz, "sent": len(sent), "lost": lost,
                 "loss_pct": 100.0 * lost / max(1, len(sent)),

@@ -110,15 +110,21 @@ def _callback_us(geometry: str, templates: list[bytes], rounds: int, label: str)
             "table_path_share": served if geometry == "table" else 0.0, "poses": int(a.size), "load": _uptime()}
 
 
-def _summary(rows: list[dict], geometry: str) -> dict:
-    runs = [r for r in rows if r.get("geometry") == geometry and r.get("kind") == "run"]
-    return {"case": f"4 ws x 1 kHz, recording child, geometry {geometry}: {len(runs)} runs",
-            "geometry": geometry, "lost_total": int(sum(r["lost"] for r in runs)),
-            "sent_total": int(sum(r["sent"] for r in runs)),
+def run_totals(runs: list[dict]) -> dict:
+    """Totals of timed runs (rows with ``lost``, ``sent``, ``latency_median_ms``, ``latency_p99_ms``,
+    ``target_met``): lost / sent in all, median of the run medians and of the run p99s, worst p99 (ms),
+    the number of runs meeting the target."""
+    return {"lost_total": int(sum(r["lost"] for r in runs)), "sent_total": int(sum(r["sent"] for r in runs)),
             "median_of_run_medians_ms": float(np.median([r["latency_median_ms"] for r in runs])),
             "median_of_run_p99_ms": float(np.median([r["latency_p99_ms"] for r in runs])),
             "worst_run_p99_ms": float(max(r["latency_p99_ms"] for r in runs)),
             "runs_meeting_target": int(sum(r["target_met"] for r in runs))}
+
+
+def _summary(rows: list[dict], geometry: str) -> dict:
+    runs = [r for r in rows if r.get("geometry") == geometry and r.get("kind") == "run"]
+    return {"case": f"4 ws x 1 kHz, recording child, geometry {geometry}: {len(runs)} runs",
+            "geometry": geometry, **run_totals(runs)}
 
 
 def main(quick: bool = False) -> list[dict]:

@@ -30,7 +30,6 @@ import os
 import struct
 import sys
 import tempfile
-import threading
 import time
 
 import numpy as np
@@ -177,42 +176,10 @@ class VehicleIO:
         """``rate_hz`` vehicle steps per second for ``duration_s``: lost, latency (publish to answer)."""
         self.b.settle(quiet_s=1.0)
         self._settle()
-        sent: list[int] = []
         self.recv.clear()
         n = max(1, int(round(rate_hz * duration_s)))
-        period = 1.0 / rate_hz
-        bufs = [bytearray(t) for t in self.templates]
-        pub = self.pub.publish
-
-        def publisher() -> None:
-            last = 0
-            t0 = time.perf_counter()
-            for k in range(n):
-                t_next = t0 + k * period
-                buf = bufs[k % len(bufs)]
-                while True:
-                    d = t_next - time.perf_counter()
-                    if d <= 0:
-                        break
-                    time.sleep(d if d > 2e-4 else 0)
-                t = time.time_ns()
-                if t <= last:
-                    t = last + 1
-                last = t
-                _STAMP.pack_into(buf, 4, *divmod(t, 1_000_000_000))
-                sent.append(t)
-                pub(bytes(buf))
-
-        th = threading.Thread(target=publisher)
-        t_start = time.perf_counter()
-        th.start()
-        th.join()
-        pub_s = time.perf_counter() - t_start
-        t_end = time.monotonic() + 5.0 + duration_s
-        while len(self.recv) < len(sent) and time.monotonic() < t_end:
-            time.sleep(0.01)
-        recv = dict(self.recv)
-        lat = np.array([(recv[k] - k) * 1e-6 for k in sent if k in recv])
+        sent, pub_s = BR.paced_publish(n, rate_hz, [bytearray(t) for t in self.templates], [self.pub.publish], _STAMP)
+        lat = BR.collect_latencies(self.recv, sent, duration_s)
         lost = len(sent) - lat.size
         return {"vehicle_steps_per_s": rate_hz, "sent": len(sent), "lost": lost,
                 "loss_pct": 100.0 * lost / max(1, len(sent)),
@@ -234,12 +201,7 @@ class VehicleIO:
 def _summary(rows: list[dict], kind: str, poses: str) -> dict:
     runs = [r for r in rows if r.get("topics") == kind and r.get("kind") == "run" and r.get("poses_set") == poses]
     return {"bench": "vehicle", "case": f"4 ws x 1 kHz, recording child, {kind} topics, {poses}: {len(runs)} runs",
-            "topics": kind, "poses_set": poses, "lost_total": int(sum(r["lost"] for r in runs)),
-            "sent_total": int(sum(r["sent"] for r in runs)),
-            "median_of_run_medians_ms": float(np.median([r["latency_median_ms"] for r in runs])),
-            "median_of_run_p99_ms": float(np.median([r["latency_p99_ms"] for r in runs])),
-            "worst_run_p99_ms": float(max(r["latency_p99_ms"] for r in runs)),
-            "runs_meeting_target": int(sum(r["target_met"] for r in runs))}
+            "topics": kind, "poses_set": poses, **BT.run_totals(runs)}
 
 
 def main(quick: bool = False) -> list[dict]:
