@@ -74,6 +74,19 @@ def paced_publish(n: int, rate_hz: float, bufs: list[bytearray], publishers: lis
     return sent, time.perf_counter() - t_start
 
 
+def wait_until_quiet(recv: dict, quiet_s: float, max_s: float = 60.0) -> None:
+    """Wait until ``recv`` (filled by a subscription) has not grown for ``quiet_s`` s, at most ``max_s`` s:
+    the node has worked off its backlog."""
+    t_end = time.monotonic() + max_s
+    n, t_last = -1, time.monotonic()
+    while time.monotonic() < t_end:
+        time.sleep(0.02)
+        if len(recv) != n:
+            n, t_last = len(recv), time.monotonic()
+        elif time.monotonic() - t_last > quiet_s:
+            return
+
+
 def collect_latencies(recv: dict, sent: list[int], duration_s: float) -> np.ndarray:
     """Wait (up to ``duration_s`` + 5 s) until ``recv`` ({stamp ns: receipt ns}, filled by a subscription)
     holds every stamp of ``sent``; the latencies of the answered ones (ms, publish to receipt)."""
@@ -230,14 +243,7 @@ class _Bench:
 
     def settle(self, quiet_s: float = 0.5, max_s: float = 60.0) -> None:
         """Wait until the node has worked off any backlog (no result for ``quiet_s``)."""
-        t_end = time.monotonic() + max_s
-        n, t_last = -1, time.monotonic()
-        while time.monotonic() < t_end:
-            time.sleep(0.02)
-            if len(self.recv) != n:
-                n, t_last = len(self.recv), time.monotonic()
-            elif time.monotonic() - t_last > quiet_s:
-                return
+        wait_until_quiet(self.recv, quiet_s, max_s)
 
     def run(self, n_ws: int, rate_hz: float, duration_s: float) -> dict:
         self.settle(quiet_s=1.0)

@@ -175,7 +175,7 @@ class VehicleIO:
     def run(self, rate_hz: float, duration_s: float) -> dict:
         """``rate_hz`` vehicle steps per second for ``duration_s``: lost, latency (publish to answer)."""
         self.b.settle(quiet_s=1.0)
-        self._settle()
+        BR.wait_until_quiet(self.recv, 1.0)
         self.recv.clear()
         n = max(1, int(round(rate_hz * duration_s)))
         sent, pub_s = BR.paced_publish(n, rate_hz, [bytearray(t) for t in self.templates], [self.pub.publish], _STAMP)
@@ -187,15 +187,6 @@ class VehicleIO:
                 "latency_p99_ms": float(np.percentile(lat, 99)) if lat.size else float("nan"),
                 "achieved_publish_rate_hz": len(sent) / max(pub_s, 1e-9)}
 
-    def _settle(self, quiet_s: float = 1.0, max_s: float = 60.0) -> None:
-        t_end = time.monotonic() + max_s
-        n, t_last = -1, time.monotonic()
-        while time.monotonic() < t_end:
-            time.sleep(0.02)
-            if len(self.recv) != n:
-                n, t_last = len(self.recv), time.monotonic()
-            elif time.monotonic() - t_last > quiet_s:
-                return
 
 
 def _summary(rows: list[dict], kind: str, poses: str) -> dict:
