@@ -5,7 +5,8 @@ Pipeline (``mkpyaw kvm-batch``):
    (``ReplaySetup``), and one ``Case`` per recorded result message (mkpyaw_interfaces/WheelsetContact)
    with the input pose it answered (the PoseStamped of the same wheelset with the same header stamp);
    a VehicleContact (the vehicle topics, docs/ros.md) gives one ``Case`` per contained WheelsetContact,
-   its pose the wheelset's entry of the PoseArray with that stamp.
+   its pose the wheelset's entry of the PoseArray with that stamp (the recorded inputs and configuration
+   versions are read by ``batch/recorded.py``).
 2. ``compute_case(case)`` (runs in the executor's workers): the ContactGeometry is rebuilt from the
    setup once per process; the pose is converted exactly as the node does (``ros.convert.pose_from_ros``,
    rclpy-free); both wheels are solved with KVM in the node's mode (``penetration``: the approach of
@@ -39,6 +40,7 @@ from ..session.reader import RESULT_TYPE, VEHICLE_RESULT_TYPE, Session, SessionE
 from ..errors import MkpyawError
 from . import BatchError
 from .compare import overlaps, pressure_fields
+from .recorded import PoseTuple, setup_configs, stamp_ns, vehicle_steps, wheelset_poses
 
 __all__ = ["ReplaySetup", "Case", "session_cases", "compute_case", "case_rows", "kvm_message", "kvm_messages",
            "DEFAULT_KVM_OPTIONS", "pressure_fields"]
@@ -116,39 +118,6 @@ class Case:
 # ------------------------------------------------------------------------------------------------
 # reading the cases of a session
 
-def _stamp_ns(header: Any) -> int:
-    return int(header.stamp.sec) * 1_000_000_000 + int(header.stamp.nanosec)
-
-
-def _setup_configs(session: Session) -> list[tuple[int, str]]:
-    """The configuration versions of a session as YAML whose profile references name the recorded
-    attachments.  A runtime change (``config_changes/<n>.yaml``) names profiles by their original
-    spec; where that spec is the one recorded at start-up, its attachment is used instead."""
-    import re
-
-    import yaml
-
-    from ..engine.config import PROFILE_KEYS, unwrap_ros_params
-
-    base = unwrap_ros_params(dict(session.config))
-    base_prof = dict(base.get("profiles", {}))
-    out = []
-    for t, text in session.config_versions():
-        cfg = unwrap_ros_params(yaml.safe_load(text) or {}) if t else base
-        prof = dict(cfg.get("profiles", {}))
-        for key in PROFILE_KEYS:
-            spec = str(prof.get(key, ""))
-            att = str(base_prof.get(key, ""))
-            if spec and spec not in session.attachments and att in session.attachments:
-                kind, side = key.split("_")
-                if att == f"profiles/{side}_{kind}_{re.sub(r'[^A-Za-z0-9_.+-]', '_', spec)}.csv":
-                    prof[key] = att
-        if prof:
-            cfg = dict(cfg, profiles=prof)
-        out.append((t, yaml.safe_dump(cfg, sort_keys=False)))
-    return out
-
-
 def session_cases(session: Session, *, kvm_options: Optional[dict[str, Any]] = None,
                   fast_model: str = "") -> tuple[ReplaySetup, list[Case]]:
     """The replay set-up(s) and all cases of a session: result messages matched to their input poses.
@@ -181,7 +150,7 @@ def session_cases(session: Session, *, kvm_options: Optional[dict[str, Any]] = N
 
     opts = tuple(sorted(dict(DEFAULT_KVM_OPTIONS if kvm_options is None else kvm_options).items()))
     atts = tuple(sorted((k, v) for k, v in session.attachments.items() if k.startswith("profiles/")))
-    versions = _setup_configs(session)
+    versions = setup_configs(session)
     setups: list[ReplaySetup] = []
     cfgs = []
     for t, text in versions:
@@ -206,44 +175,15 @@ def session_cases(session: Session, *, kvm_options: Optional[dict[str, Any]] = N
             topics_of.setdefault(ws, set()).update("/" + t.lstrip("/") for t in (topic, outs[ws]["service_pose"]))
         if cfg.vehicle_pose_topic:
             vehicle_inputs["/" + cfg.vehicle_pose_topic.lstrip("/")] = list(cfg.wheelset_ids)
-    # stamp -> [(log time, pose), ...]: a stamp can repeat (a looped playback); a result is matched to
-    # the latest pose with its stamp received before it
-    poses: dict[str, dict[int, list[tuple[int, tuple]]]] = {}
+    # stamp -> [(log time, pose), ...]: a result is matched to the latest pose with its stamp received before it
+    poses: dict[str, dict[int, list[tuple[int, PoseTuple]]]] = {}
     malformed = 0
     for ws, topics in topics_of.items():
-        table: dict[int, list[tuple[int, tuple]]] = {}
-        recorded = sorted(t for t in topics if t in session.channels)
-        if recorded:
-            for m in session.iter_messages(recorded):
-                try:
-                    p = session.decode(m)
-                except SessionError:   # a malformed input as sent (the node answered it INVALID_INPUT)
-                    malformed += 1
-                    continue
-                pos = p.pose.position
-                q = p.pose.orientation
-                table.setdefault(_stamp_ns(p.header), []).append(
-                    (m.log_time_ns, ((float(pos.x), float(pos.y), float(pos.z)),
-                                     (float(q.x), float(q.y), float(q.z), float(q.w)))))
-        poses[ws] = table
-    for table in poses.values():   # several topics: keep each stamp's poses in receipt order
-        for entries in table.values():
-            entries.sort(key=lambda e: e[0])
+        poses[ws], bad = wheelset_poses(session, topics)
+        malformed += bad
     # the vehicle steps: stamp -> [(log time, its poses or None: a PoseArray the node rejected as a whole)]
-    arrays: dict[int, list[tuple[int, Optional[list[tuple]]]]] = {}
-    for m in session.iter_messages(sorted(t for t in vehicle_inputs if t in session.channels)):
-        try:
-            arr = session.decode(m)
-        except SessionError:    # undecodable as sent: its answer (INVALID_INPUT) matches no pose
-            malformed += 1
-            continue
-        ps = [((float(p.position.x), float(p.position.y), float(p.position.z)),
-               (float(p.orientation.x), float(p.orientation.y), float(p.orientation.z), float(p.orientation.w)))
-              for p in arr.poses]
-        arrays.setdefault(_stamp_ns(arr.header), []).append(
-            (m.log_time_ns, ps if len(ps) == len(vehicle_inputs[m.topic]) else None))
-    for entries2 in arrays.values():
-        entries2.sort(key=lambda e: e[0])
+    arrays, bad = vehicle_steps(session, vehicle_inputs)
+    malformed += bad
     result_topics = [t for t in session.topics(RESULT_TYPE) + session.topics(VEHICLE_RESULT_TYPE)
                      if not t.startswith("/kvm/")]
     cases: list[Case] = []
@@ -253,7 +193,7 @@ def session_cases(session: Session, *, kvm_options: Optional[dict[str, Any]] = N
         vehicle = session.channels[m.topic].schema_name == VEHICLE_RESULT_TYPE
         for k, r in enumerate(msg.wheelsets if vehicle else (msg,)):
             ws = str(r.wheelset_id)
-            stamp = _stamp_ns(r.header)
+            stamp = stamp_ns(r.header)
             if vehicle:
                 # pose k of a PoseArray with that stamp the node took as a whole; the answer to one it rejected
                 # as a whole (whose stamp may be another step's) has no pose
