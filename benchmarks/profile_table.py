@@ -53,7 +53,7 @@ def main(path: str, n: int) -> None:
     from mkpyaw_ros.geometry.locus_window import fill_range
     from mkpyaw_ros.materials import STEEL
     from mkpyaw_ros.models import mkp_core as MC
-    from mkpyaw_ros.models.hot_path import _window
+    from mkpyaw_ros.models.hot_path import WINDOW_MARGIN_MM, _window
     from mkpyaw_ros.models.mkp_solver import EPSILON_MKP
 
     tb = cg._tables["right"]
@@ -73,7 +73,8 @@ def main(path: str, n: int) -> None:
     hp.step(*P)
 
     def geometry() -> None:
-        a, b, _ = _window(S["prof"], S["rz"], S["par"], S["work"], S["seg"], S["rmin"], S["lb"], S["done"], 0.0)
+        a, b, _ = _window(S["prof"], S["rz"], S["par"], S["work"], S["seg"], S["rmin"], S["lb"], S["done"], 0.0,
+                          WINDOW_MARGIN_MM, 2.0)
         fill_range(S["prof"], S["rz"], S["par"], S["work"], S["seg"], S["done"], a, b)
         wheel_analysis(S["prof"][:, a:b], S["par"], S["work"][:, a:b], S["axis"], S["mins"], S["info"])
 

@@ -16,7 +16,7 @@ from mkpyaw_ros.engine.convert import wheel_to_si
 from mkpyaw_ros.errors import MkpyawError
 from mkpyaw_ros.geometry import table_kernel as K
 from mkpyaw_ros.geometry.contact_geometry import ContactGeometry, WheelGeometry
-from mkpyaw_ros.geometry.locus import locus_points
+from mkpyaw_ros.geometry.locus import locus_points, normal_angle
 from mkpyaw_ros.geometry.locus_window import rail_block_min, segment_stats, window_scan
 from mkpyaw_ros.geometry.table import (ContactTable, TabulatedGeometry, TableError, TableGrid, cached_table,
                                        table_key)
@@ -232,7 +232,8 @@ def test_penetration_mode_and_yaw_between_nodes(s1002, model):
 @pytest.mark.parametrize("wheel", ["S1002", "measured_wheel_Car7216"])
 def test_window_scan_equals_a_scan_over_all_points(wheel):
     """The bounded window search (geometry/locus_window.py) returns the exact global min dz and the same
-    range of points with dz <= min + reach as the locus over every profile point, on random poses (both
+    range of points with dz <= min + reach (reach = max(approach, level, deep * approach) / cos(theta_0) +
+    margin) as the locus over every profile point, on random poses (both
     modes of the approach, rigid contact and lifted / pressed wheels, yaw and roll also outside the
     table), and it skips most segments on S1002."""
     cg = ContactGeometry(wheel, wheel, "60E1", "60E1", TRACK)
@@ -253,14 +254,17 @@ def test_window_scan_equals_a_scan_over_all_points(wheel):
             phi = rc.roll_rad + rng.uniform(-2e-3, 2e-3) if rc else rng.uniform(-0.012, 0.012)
             fixed = 0.08 if k % 2 else 0.0
             par = np.array([sg * Y, -tb.R0 + Z, sg * phi, sg * psi, tb.rail.y0_start_mm, tb.rail.step_mm])
-            got = window_scan(prof, rz, par, work, seg, rmin, lb, done, fixed, 0.3)
+            level, deep = (0.1, 2.0) if k % 4 < 2 else (0.0, 0.0)     # the hot path's, or the approach alone
+            got = window_scan(prof, rz, par, work, seg, rmin, lb, done, fixed, 0.05, level, deep)
             locus_points(prof[0], prof[1], prof[2], *par, rz, *full)
             dz = full[3]
             best = dz.min()
             if not np.isfinite(best):
                 assert got[0] == -1, (side, k)
                 continue
-            reach = (fixed if fixed > 0.0 else max(-best, 0.0)) + 0.3
+            ct = math.cos(normal_angle(prof[2][np.argmin(dz)], par[2], par[3]))
+            d = fixed if fixed > 0.0 else max(-best, 0.0) * ct
+            reach = max(d, level, deep * d) / ct + 0.05
             idx = np.nonzero(dz <= best + reach)[0]
             assert got == (idx[0], idx[-1], best, reach), (side, k, got, idx[[0, -1]], best)
             skipped.append(1.0 - done.mean())
@@ -278,7 +282,7 @@ def test_axis_span_equals_the_whole_window_axis(wheel, s1002, car7216):
       ``locus._node_span``) allows f below the approach: one-plane wheels equal to the bit.
     - A combined group solved on its nodes f < d plus two: equal to rounding (the interpolation origin), the
       merge span counted in the whole restricted axis' step (without that, 1 patch instead of 2 there).
-    Most of the window's axis nodes are not built."""
+    A good part of the window's axis nodes is not built."""
     cg, tg, _ = s1002 if wheel == "S1002" else car7216
     rng = np.random.default_rng(11)
     pairs = [(HotPath(tg, MODEL, fixed_approach_mm=fx, axis_span=True),
@@ -314,7 +318,43 @@ def test_axis_span_equals_the_whole_window_axis(wheel, s1002, car7216):
                 shares.append(float(np.isinf(ax[2, :m]).mean()))
     # most wheels to the bit; the combined groups (the grid) to rounding: the group crop ran
     assert served > 250 and served < exact < 2 * served, (served, exact)
-    assert np.median(shares) > 0.4, np.median(shares)
+    # median share of unbuilt nodes 0.37 (the window of WINDOW_MARGIN_MM; 0.4+ with the former, wider one)
+    assert np.median(shares) > 0.25, np.median(shares)
+
+
+@pytest.mark.parametrize("wheel", ["S1002", "measured_wheel_Car7216"])
+def test_window_margin_changes_nothing(wheel, s1002, car7216):
+    """The window's margin (``hot_path.WINDOW_MARGIN_MM``: points with dz <= min + max(approach, threshold) /
+    cos(theta_0) + margin) against a 1 mm margin (about five times the window the former rule, approach +
+    0.3 mm, kept on the tread): the same served / fallback decisions, patch counts and numbers to rounding
+    (the axis grid's origin), for "mkp-yaw-3d" in both modes of the approach and the published "mkp-yaw", on
+    random poses (rigid contact, pressed wheels, roll off rigid contact, yaw to 0.055 rad); and the window is
+    narrower than with the 1 mm margin on the tread."""
+    cg, tg, _ = s1002 if wheel == "S1002" else car7216
+    rng = np.random.default_rng(5)
+    served = 0
+    for model, fx in ((MODEL, DELTA), (MODEL, None), ("mkp-yaw", None)):
+        lean = HotPath(tg, model, fixed_approach_mm=fx)
+        wide = HotPath(tg, model, fixed_approach_mm=fx, window_margin_mm=1.0)
+        for k in range(200):
+            Y, psi = rng.uniform(-7.0, 7.0), rng.uniform(-0.055, 0.055)
+            rc = cg.rigid_contact(Y, psi)
+            Z = rc.vertical_mm + (rng.uniform(0.0, 0.25) if fx is None else 0.0)
+            phi = rc.roll_rad + (rng.uniform(-1e-3, 1e-3) if k % 3 == 0 else 0.0)
+            ok = lean.step(Y, Z, phi, psi)
+            assert ok == wide.step(Y, Z, phi, psi), (model, fx, Y, psi)
+            served += ok
+            if ok:
+                for side in ("left", "right"):
+                    a, b = lean.result[side], wide.result[side]
+                    assert a[W_NP] == b[W_NP], (model, fx, Y, psi, side)
+                    np.testing.assert_allclose(a, b, rtol=1e-8, atol=1e-9 * max(abs(b).max(), 1.0),
+                                               err_msg=str((model, fx, Y, psi, side)))
+    assert served > 300, served     # of 600 (S1002 ~490, Car7216 ~400)
+    rc = cg.rigid_contact(3.0, 0.0)
+    for hp in (lean, wide):
+        assert hp.step(3.0, rc.vertical_mm, rc.roll_rad, 0.0)
+    assert lean._part["right"]["info"][13] < 0.8 * wide._part["right"]["info"][13]
 
 
 def test_flat_side_lanes_are_the_split_rule():

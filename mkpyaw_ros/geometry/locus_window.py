@@ -24,7 +24,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .locus import _kernel_frame, locus_range
+from .locus import _kernel_frame, _normal_angle, locus_range
 
 SEGMENT = 16          # profile points per segment
 RAIL_BLOCK = 16       # rail table nodes per block minimum
@@ -144,15 +144,19 @@ def segment_bounds(seg, Y, Zc, phi, psi, r0, rstep, nr, rmin, out):
 
 
 @njit(cache=True)
-def window_scan(prof, rz, par, work, seg, rmin, lb, done, fixed_delta, margin):
+def window_scan(prof, rz, par, work, seg, rmin, lb, done, fixed_delta, margin, level=0.0, deep=0.0):
     """min dz over all profile points and the range of points with dz <= min + reach (mm), evaluating the
     locus (``locus.locus_range``, into the rows of ``work``) only on the segments whose bound allows such a
     point: first every segment whose bound does not exceed the running minimum (the lowest bound first),
     which finds the exact global minimum, then every segment whose bound does not exceed min + reach.
-    reach = the approach (``fixed_delta`` > 0: prescribed; else the penetration -min) + margin (mm,
-    vertical).  lb, done: work arrays of the segment count.  Returns
-    (first, last, min dz, reach); first = -1 when no point qualifies (min dz = +inf: nothing over the
-    rail)."""
+    reach = max(delta, level, deep * delta) / cos(theta_0) + margin (mm, vertical): delta the approach in
+    the contact plane (``fixed_delta`` > 0: prescribed; else the penetration -min cos(theta_0)), level an
+    in-plane depth the caller needs as well (e.g. the multi-point threshold), deep a multiple of delta
+    (the threshold of a deeper search), theta_0 the contact-plane inclination at the minimum's profile
+    point (``locus._normal_angle``): f < d in the plane is dz < min + d / cos(theta) along the locus.
+    margin covers the linear interpolation of the axis nodes between points (their Bessel term) and the
+    refined minimum's angle.  lb, done: work arrays of the segment count.  Returns (first, last, min dz,
+    reach); first = -1 when no point qualifies (min dz = +inf: nothing over the rail)."""
     Y, Zc, phi, psi, r0, rstep = par[0], par[1], par[2], par[3], par[4], par[5]
     ns = seg.shape[0]
     segment_bounds(seg, Y, Zc, phi, psi, r0, rstep, rz.size, rmin, lb)
@@ -162,12 +166,17 @@ def window_scan(prof, rz, par, work, seg, rmin, lb, done, fixed_delta, margin):
         if lb[s] < lb[s0]:
             s0 = s
     best = np.inf
+    ibest = -1
     reach = np.inf
     for phase in range(2):
         if phase == 1:
             if not math.isfinite(best):
                 return -1, -1, best, np.inf
-            reach = (fixed_delta if fixed_delta > 0.0 else max(-best, 0.0)) + margin
+            ct = math.cos(_normal_angle(prof[2, ibest], phi, psi))
+            if not ct > 1e-3:
+                ct = 1e-3
+            d = fixed_delta if fixed_delta > 0.0 else max(-best, 0.0) * ct
+            reach = max(max(d, level), deep * d) / ct + margin
         for q in range(ns + 1):
             s = s0 if q == 0 else q - 1
             if done[s] or lb[s] > (best if phase == 0 else best + reach):    # (a NaN bound: evaluated)
@@ -179,6 +188,7 @@ def window_scan(prof, rz, par, work, seg, rmin, lb, done, fixed_delta, margin):
             for i in range(a, b):
                 if work[3, i] < best:
                     best = work[3, i]
+                    ibest = i
     lim = best + reach
     ja = -1
     jb = -1

@@ -55,22 +55,26 @@ _MSG_OFF = np.cumsum([0] + [len(m) for m in MESSAGES]).astype(np.int64)
 _T8, _W8, _T5, _W5, _T3, _W3 = GAUSS
 
 
-WINDOW_MARGIN_MM = 0.3   # the window keeps the profile points with dz <= min + approach + this margin ...
+# the window keeps the profile points with dz <= min + max(approach, threshold) / cos(theta_0) + this margin
+# (``locus_window.window_scan``; test_table.test_window_margin_changes_nothing: the same results as 1 mm) ...
+WINDOW_MARGIN_MM = 0.1
 WINDOW_WIDEN = 8         # ... widened by this many points (0.8 mm) on each side
 
 
 @njit(cache=True)
-def _window(prof, rz, par, work, seg, rmin, lb, done, fixed_delta):
+def _window(prof, rz, par, work, seg, rmin, lb, done, fixed_delta, margin, deep):
     """Profile-point range [a, b) that holds the contact, and its reach (mm: every point outside it has
-    dz > min + reach): the points with dz <= the locus' minimum + approach (the prescribed one, or -min for
-    the pose's penetration) + WINDOW_MARGIN_MM, widened by WINDOW_WIDEN points, found by
+    dz > min + reach): the points with dz <= the locus' minimum + max(approach, par[7], deep * approach) /
+    cos(theta_0) + margin (approach: the prescribed one, or the pose's penetration; par[7]: the
+    multi-point threshold; theta_0: the contact angle at the minimum's point), widened by WINDOW_WIDEN
+    points, found by
     ``locus_window.window_scan`` (the locus evaluated only on the segments whose lower bound of dz allows
     such a point: the same range as a scan over all points).  Every axis node with f < delta interpolates
     a segment with an end point in it (the margin covers the Bessel term; on a measured profile's end it
     reached 0.09 mm, Car7216).  (0, n) when nothing lies over the rail; ``_wheel`` falls back to the whole
     profile when the crop comes near the window's ends."""
     n = prof.shape[1]
-    ja, jb, best, reach = window_scan(prof, rz, par, work, seg, rmin, lb, done, fixed_delta, WINDOW_MARGIN_MM)
+    ja, jb, best, reach = window_scan(prof, rz, par, work, seg, rmin, lb, done, fixed_delta, margin, par[7], deep)
     if ja < 0:
         return 0, n, np.inf
     return max(ja - WINDOW_WIDEN, 0), min(jb + WINDOW_WIDEN + 1, n), reach
@@ -81,7 +85,7 @@ def _wheel(prof, rz, par, work, axis, mins, info, crop, crop2, sg, R0, h, s_clim
            tab, P0, dP, nP, F0, dF, nF, w0, wstep, seg, rmin, lb, seg_done, Y, Z, phi, psi, fixed_delta,
            eps, clip, correction, yaw, xd_scaled, strip_mm, min_strips, max_strips, coupled, order,
            gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, prominence, merge_mm, gap3d, one_region, threshold,
-           min_prominence, axis_span, full, res):
+           min_prominence, axis_span, margin, full, res):
     """One wheel: geometry, model and SI results into res (layout W_* then N_PATCH per patch); returns 0,
     FALLBACK or RETRY (run again with ``full``: the whole profile instead of the window).  fixed_delta > 0:
     prescribed approach (mm); <= 0: the pose's penetration.  gap3d: R(y) rescaled by the table's curvature;
@@ -89,7 +93,8 @@ def _wheel(prof, rz, par, work, axis, mins, info, crop, crop2, sg, R0, h, s_clim
     the multi-point threshold, ``threshold`` mm or twice the approach when that is deeper, kept by the
     ``min_prominence`` rule): two of them are solved as ``geometry.regions.regions`` does where it keeps
     them apart (``_two_regions``), more fall back.  axis_span: build the main axis only on the nodes that
-    can have f below the approach (the same results to the bit; False: the whole window's axis)."""
+    can have f below the approach (the same results to the bit; False: the whole window's axis).  margin:
+    the window's margin (mm, ``_window``)."""
     Yk, phik, psik = sg * Y, sg * phi, sg * psi
     Zc = -R0 + Z
     par[0] = Yk
@@ -102,7 +107,8 @@ def _wheel(prof, rz, par, work, axis, mins, info, crop, crop2, sg, R0, h, s_clim
     par[11] = (1.0 if fixed_delta > 0.0 else 2.0) if axis_span else 0.0
     par[12] = fixed_delta if fixed_delta > 0.0 else 0.0      # penetration: f < delta <=> dz < 0
     npf = prof.shape[1]
-    a, b, reach = _window(prof, rz, par, work, seg, rmin, lb, seg_done, fixed_delta)
+    a, b, reach = _window(prof, rz, par, work, seg, rmin, lb, seg_done, fixed_delta, margin,
+                          2.0 if one_region else 0.0)
     if full:
         a, b = 0, npf
     done = sliced = False
@@ -242,7 +248,7 @@ def _encode_wheel(buf, pos, side, res, msgs, msg_off, scratch):
 # n, nr, ns, nb (profile points, rail nodes, segments, rail blocks) in the int64 array ``lay``
 _PARTS = ("prof", "rz", "par", "work", "axis", "mins", "info", "crop", "seg", "rmin", "lb", "done", "sc", "res",
           "crop2")
-_N_SC = 14     # sc: sg, R0, h, s_climb, flange_angle, P0, dP, nP, F0, dF, nF, w0, wstep, axis_span
+_N_SC = 15     # sc: sg, R0, h, s_climb, flange_angle, P0, dP, nP, F0, dF, nF, w0, wstep, axis_span, margin
 
 
 def _part_shapes(n: int, nr: int, ns: int, nb: int) -> tuple:
@@ -272,7 +278,7 @@ def _side(arena, tab, lay, Y, Z, phi, psi, fixed_delta, mp, gl_t, gl_w, leg_T, t
                    sc[11], sc[12], seg, arena[o[9]:o[9] + nb], arena[o[10]:o[10] + ns], arena[o[11]:o[11] + ns],
                    Y, Z, phi, psi, fixed_delta, eps, clip, correction, yaw, xd_scaled, strip_mm, min_strips,
                    max_strips, coupled, order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, prominence,
-                   merge_mm, gap3d, one_region, threshold, min_prominence, sc[13] != 0.0, full,
+                   merge_mm, gap3d, one_region, threshold, min_prominence, sc[13] != 0.0, sc[14], full,
                    arena[o[13]:o[13] + RES_SIZE])
         if r != RETRY:
             return r
@@ -334,6 +340,9 @@ class HotPath:
         Build the main axis only on the nodes that can lie below the approach (``locus._node_span``; the
         results are the same to the bit, ``test_axis_span_equals_the_whole_window_axis``); False: on the
         whole window, as before.
+    window_margin_mm : float
+        The window's margin (mm, ``_window``); a larger one changes no result (``WINDOW_MARGIN_MM``,
+        test_table.test_window_margin_changes_nothing), only the cost.
     **options
         Options of ``mkp_solver.solve_axis`` / ``solve_wheel`` (checked there: ``ModelOptionError``);
         ``secondary="local"`` and ``radius="rolling"`` are not on the hot path (ValueError).
@@ -341,7 +350,7 @@ class HotPath:
 
     def __init__(self, tg: Any, model: str = "mkp-yaw-3d", material: Any = None,
                  fixed_approach_mm: Optional[float] = None, mode: str = "penetration", max_message: int = 4096,
-                 axis_span: bool = True, **options: Any) -> None:
+                 axis_span: bool = True, window_margin_mm: float = WINDOW_MARGIN_MM, **options: Any) -> None:
         from ..geometry import table as _table
         from ..materials import STEEL
         from . import mkp, mkp_solver, mkp_yaw, mkp_yaw_3d
@@ -391,7 +400,8 @@ class HotPath:
             part["seg"][:] = seg
             part["rmin"][:] = rmin
             part["sc"][:] = (-1.0 if side == "left" else 1.0, tb.R0, tb.h, tb.s_climb_mm, cg.flange_angle_rad, P0,
-                             dP, nP, F0, dF, nF, w0, wstep, 1.0 if axis_span else 0.0)
+                             dP, nP, F0, dF, nF, w0, wstep, 1.0 if axis_span else 0.0,
+                             float(window_margin_mm))
             lay = np.array(list(offs[:-1]) + [n, nr, seg.shape[0], rmin.size], np.int64)
             self._args.append((arena, d, lay))
             self.result[side] = part["res"]
