@@ -3,19 +3,30 @@
     I(y') = sum_j  integral_{strip j} integral_{-a_j}^{a_j} sqrt(a_j^2 - xi^2)
                    / sqrt((xi + x_d(eta_j) - x_d(y'))^2 + (eta - y')^2) dxi deta
 
-Method (docs/model-notes.md, decided by the accuracy test in test/test_models_kernel.py against scipy dblquad):
+Method (docs/model-notes.md "Numerics of the kernel"; accuracy: test/test_models_kernel.py):
 - the patch is cut into lateral strips j with half-length a_j and main-axis position x_d(eta_j) at the
   strip centre (piecewise constant in eta);
+- one strip-target pair (``strip_integral``) is homogeneous of degree 2: a_j^2 [H(|c|/a_j, u2/a_j) -
+  H(|c|/a_j, u1/a_j)] with one function H of two variables, tabulated once at import with its singular
+  part -2 sqrt(1 - c^2) u ln|u| subtracted (exact), on grids in sqrt(|1 - |c||) and sqrt(u), and
+  interpolated by 4 x 4 Lagrange cubics (``strip_table``): |c| < 2 a_j and |u| < 2 a_j;
+- target far from the strip (|c| >= 2 a_j, or the strip at least 2 a_j away in eta, and the part of a wide
+  strip beyond 2 a_j): the eta-integrated kernel is analytic in xi on [-a_j, a_j], Gauss-Chebyshev of the
+  2nd kind on the exact weight sqrt(a_j^2 - xi^2), 4 nodes (``_far``, ``FAR_RULES``);
+- near the table's corner singularity (|c| ~ a_j with a strip end near the target in eta, rare): the
+  singular split below with 64 nodes per side (``_corner``).
+Per pair within 2e-5 relative of the converged value or 1e-7 mm^2 absolute over A in [0.05, 20] mm,
+c in [-3A, 3A], u in [-5A, 5A]; ~2.5x faster per pair than the former rule on the wheel-rail patches.
+The former rule (``strip_integral_split``, the comparison of the tests and benchmarks/bench_kernel.py):
 - the eta-integral of 1/r over a strip is exact: asinh((eta_hi - y')/|X|) - asinh((eta_lo - y')/|X|),
   X = xi + c_j, written as a log ratio that is stable for X -> 0;
 - target inside or near the strip: xi = a_j sin(theta); theta is split at the log singularity
   theta* = asin(-c_j/a_j) (clamped to +-pi/2), the weight at the singular point is subtracted and
   integrated exactly (rectangle formula), and each side is integrated by Gauss-Legendre after the
   substitution theta = theta* +- s t^2 (8 / 5 / 3 nodes per side; both sides as one padded loop of 16 / 12 / 8
-  lanes with an inline log, which vectorises: ``_sides``);
-- target at least 0.3 a_j outside the strip (``FAR_RULES``): the eta-integrated kernel is analytic in
-  xi on [-a_j, a_j], so Gauss-Chebyshev of the 2nd kind on the exact weight sqrt(a_j^2 - xi^2) with
-  12 / 8 / 6 / 4 nodes (0.3 / 0.5 / 1 / 2 a_j away) is both cheaper and more accurate than the split.
+  lanes with an inline log, which vectorises: ``_sides``); up to 1e-2 per pair;
+- target at least 0.3 a_j outside the strip: Gauss-Chebyshev with 12 / 8 / 6 / 4 nodes (0.3 / 0.5 / 1 /
+  2 a_j away), up to 1.2e-4 per pair.
 
 Units: mm (I has units mm^2).
 """
@@ -27,6 +38,7 @@ import numpy as np
 from numba import njit
 
 from .fastlog import fast_log
+from .strip_table import C_MAX, U_MAX, in_corner, remainder_pair
 
 _HALF_PI = 0.5 * math.pi
 
@@ -103,6 +115,7 @@ def _side_lanes(t: np.ndarray, w: np.ndarray, lanes: int) -> np.ndarray:
 _L8 = _side_lanes(_T8, _W8, 16)
 _L5 = _side_lanes(_T5, _W5, 12)
 _L3 = _side_lanes(_T3, _W3, 8)
+_L64 = _side_lanes(*_gauss01(64), 128)   # the corner rule (``_corner``): converged to ~1e-12 relative
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
@@ -151,11 +164,12 @@ _CX6, _CW6 = (np.concatenate([a, np.zeros(2)]) for a in _cheb_u(6))   # + 2 node
 #                                       zeros): 8 iterations vectorise fully (``_far``), 6 leave a scalar tail
 _CX8, _CW8 = _cheb_u(8)
 _CX12, _CW12 = _cheb_u(12)
-# far-field rule: the target lies at least r * a_j outside the strip -> n Chebyshev-U nodes.  Measured
-# largest relative error per strip-target pair (20 000 random pairs, r <= min|u|/a <= 1.3 r, against
-# 60 nodes): r = 0.3 / 12 nodes 1.2e-4, 0.5 / 8: 8.7e-5, 1 / 6: 5.1e-6, 2 / 4: 2.4e-6; the singular
-# split with 5 nodes per side has up to 1e-2 (mean 4e-4) on the same pairs (docs/model-notes.md).
-FAR_RULES = ((2.0, 4), (1.0, 6), (0.5, 8), (0.3, 12))
+# far-field rule of ``strip_integral``: the target lies at least r * a_j away from the strip (in eta, or
+# beyond its ends in xi: |c| - a_j) -> n Chebyshev-U nodes.  Measured largest relative error per
+# strip-target pair (20 000 random pairs, r <= min|u|/a <= 1.3 r, against 60 nodes): 1 / 6: 5.1e-6,
+# 2 / 4: 2.4e-6 (0.5 / 8: 8.7e-5 and 0.3 / 12: 1.2e-4, the former rule's ``strip_integral_split``, miss
+# the 2e-5 of the table and are not used by it; docs/model-notes.md).
+FAR_RULES = ((2.0, 4), (1.0, 6))
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
@@ -178,21 +192,85 @@ def _far(A: float, c: float, u1: float, u2: float, x: np.ndarray, wc: np.ndarray
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
+def _far_rule(A: float, c: float, u1: float, u2: float, d: float) -> float:
+    """``_far`` with the node count of FAR_RULES for a target d >= 1 strip half-lengths away from the strip
+    (d: the eta distance, or |c|/A - 1 for a target beyond the strip's ends in xi; ``strip_integral`` takes
+    the table below d = 1)."""
+    if d >= 2.0:
+        return _far(A, c, u1, u2, _CX4, _CW4)
+    return _far(A, c, u1, u2, _CX6, _CW6)
+
+
+@njit(cache=True, fastmath=True, error_model="numpy")
+def _corner(A: float, c: float, u1: float, u2: float) -> float:
+    """Strip integral near the table's corner singularity (|c| ~ A with an end of the strip near the
+    target in eta, ``strip_table.in_corner``): the singular split with 64 nodes per side (``_sides`` on
+    ``_L64``; converged to ~1e-12 relative there, as the table's builder)."""
+    q = -c / A
+    q = min(max(q, -1.0), 1.0)
+    th0 = math.asin(q)
+    w0 = 0.0
+    exact = 0.0
+    if abs(c) < A:
+        w0 = math.sqrt(A * A - c * c)
+        exact = w0 * _rect(c - A, c + A, u1, u2)
+    return exact + _sides(A, c, u1, u2, th0, w0, _L64)
+
+
+@njit(cache=True, fastmath=True, error_model="numpy", inline="always")
 def strip_integral(A: float, c: float, u1: float, u2: float, order: int,
                    t8: np.ndarray, w8: np.ndarray, t5: np.ndarray, w5: np.ndarray,
                    t3: np.ndarray, w3: np.ndarray) -> float:
-    """integral_{u1}^{u2} integral_{-A}^{A} sqrt(A^2 - xi^2) / sqrt((xi + c)^2 + v^2) dxi dv (mm^2).
+    """integral_{u1}^{u2} integral_{-A}^{A} sqrt(A^2 - xi^2) / sqrt((xi + c)^2 + v^2) dxi dv (mm^2), u1 <= u2.
+
+    A^2 [H(|c|/A, u2/A) - H(|c|/A, u1/A)] from the table of ``strip_table`` where |c| < C_MAX A and the
+    strip reaches within U_MAX A of the target in eta (near the table's corner, ``strip_table.in_corner``:
+    ``_corner``); elsewhere, and for the part of a strip beyond U_MAX A, the far-field Chebyshev rule
+    ``_far`` (FAR_RULES).  NaN in any argument gives NaN.  Per pair within 2e-5 relative of the
+    converged value or 1e-7 mm^2 absolute (``test_models_kernel.test_strip_integral_against_quadrature``).
+
+    order: accepted for the callers' and the model options' sake and ignored (0, 3, 5, 8 all give the same
+    converged value; the former singular-split quadrature of that order is ``strip_integral_split``).
+    t8 ... w3: kept for the callers' signatures (``GAUSS``), unused.
+    """
+    if A <= 0.0:
+        return 0.0
+    r = 1.0 / A
+    cs = abs(c) * r
+    v1 = u1 * r
+    v2 = u2 * r
+    if cs < C_MAX and v1 < U_MAX and v2 > -U_MAX:   # (part of) the strip within the table
+        if in_corner(cs, v1, v2):
+            return _corner(A, c, u1, u2)
+        s = 0.0
+        if v2 > U_MAX:    # the part of the strip beyond U_MAX A: far field
+            s += _far_rule(A, c, U_MAX * A, u2, U_MAX)
+            v2 = U_MAX
+        if v1 < -U_MAX:
+            s += _far_rule(A, c, u1, -U_MAX * A, U_MAX)
+            v1 = -U_MAX
+        return s + A * A * remainder_pair(cs, v1, v2)
+    umin = v1 if v1 > 0.0 else (-v2 if v2 < 0.0 else 0.0)   # target beyond the strip: far-field rule
+    return _far_rule(A, c, u1, u2, max(umin, cs - 1.0))
+
+
+@njit(cache=True, fastmath=True, error_model="numpy")
+def strip_integral_split(A: float, c: float, u1: float, u2: float, order: int,
+                         t8: np.ndarray, w8: np.ndarray, t5: np.ndarray, w5: np.ndarray,
+                         t3: np.ndarray, w3: np.ndarray) -> float:
+    """The former rule of ``strip_integral`` (until the table; kept as the comparison of the tests and
+    benchmarks/bench_kernel.py): the same integral by the singular split (module docstring), mm^2.
 
     order: 0 = choose by distance, 8/5/3 = that many nodes per side of the singular split.  Every order:
     a target at least 0.3 a_j outside the strip takes the far-field rule ``_far`` with 12 ... 4 nodes
-    (FAR_RULES: per pair <= 1.2e-4 from the converged value, more accurate and cheaper than the
+    (per pair <= 1.2e-4 from the converged value, more accurate and cheaper than the
     singular split there; docs/model-notes.md).  t8 ... w3: the split's Gauss nodes (``GAUSS``); the split
     runs on the module's lanes built from the same nodes (``_side_lanes``), the arguments are kept for the
     callers' signatures.
     """
     if A <= 0.0:
         return 0.0
-    if u1 > 0.0 or u2 < 0.0:   # target outside the strip: far-field rule (FAR_RULES)
+    if u1 > 0.0 or u2 < 0.0:   # target outside the strip: far-field rule
         umin = u1 if u1 > 0.0 else -u2
         if umin >= 0.3 * A:
             if umin >= 2.0 * A:
