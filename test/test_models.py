@@ -224,14 +224,14 @@ def test_discretisation_converged_against_fine_reference():
 
 
 def test_kernel_far_field_rule_against_dblquad():
-    # targets outside the strip use Gauss-Chebyshev-U (kernel.FAR_RULES); per pair <= 1.2e-4 measured,
-    # checked here against scipy dblquad of the strip integral
+    # targets outside the strip: the table (strip_table) or, 2 A away, Gauss-Chebyshev-U (kernel.FAR_RULES);
+    # per pair <= 2e-5 (test_models_kernel.py), checked here against scipy dblquad of the strip integral
     from scipy.integrate import dblquad
     from mkpyaw_ros.models.kernel import GAUSS, strip_integral
     for A, c, u1, u2 in ((3.0, 0.4, 0.95, 1.6), (2.0, -0.3, 1.7, 2.3), (1.5, 0.1, -4.0, -3.2), (4.0, 2.0, 9.0, 9.5)):
         ref, _ = dblquad(lambda xi, v, A=A, c=c: math.sqrt(max(A * A - xi * xi, 0.0)) / math.hypot(xi + c, v),
                          u1, u2, -A, A, epsabs=1e-12, epsrel=1e-11)
-        assert strip_integral(A, c, u1, u2, 5, *GAUSS) == pytest.approx(ref, rel=2e-4)
+        assert strip_integral(A, c, u1, u2, 5, *GAUSS) == pytest.approx(ref, rel=2e-5)
 
 
 def test_compiled_path_equals_numpy_oracle_on_two_patches():
