@@ -20,10 +20,12 @@ q = sqrt(u) (0 <= u <= U_MAX: the u^3 ln u terms left after the subtraction beco
 interpolates it with tensor 4 x 4 Lagrange cubics (C^0, derivative error O(h^3): the error of a difference
 K(u2) - K(u1) shrinks with the strip width, so tiny strips keep their relative accuracy).  Values are
 built once at import by Gauss-Legendre quadrature (64 nodes per side of the theta split at the singular
-point, converged to ~1e-14: ``build_table``; ~0.2 s) and frozen into the compiled code.
+point, converged to ~1e-14: ``build_table``; ~0.2 s, 96 kB) and frozen into the compiled code.
 
-Outside the table (|c| >= C_MAX A, or the pair's target at least 0.5 A beyond the strip in eta, or the
-part of a strip beyond U_MAX A) the caller uses the far-field Chebyshev rule (``kernel._far``).
+Outside the table (|c| >= C_MAX A, or the strip at least U_MAX A away from the target in eta, or the
+part of a strip beyond U_MAX A) the caller uses the far-field Chebyshev rule (``kernel._far``); in the
+corner zone (``in_corner``: ||c| - A| and a strip end's distance below CORNER^2 A) the 64-node split
+(``kernel._corner``).  Measured accuracy and speed: docs/model-notes.md, test/test_models_kernel.py.
 
 Units: dimensionless (H in units of A^2).
 """
