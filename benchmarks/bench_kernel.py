@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import statistics
 import subprocess
@@ -29,6 +28,7 @@ import time
 from pathlib import Path
 from typing import Callable
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))   # timing.py
 if __name__ == "__main__" and "--worker" in sys.argv:   # the worker imports the code of the old tree
     sys.path.insert(0, sys.argv[sys.argv.index("--worker") + 1])
 else:
@@ -36,36 +36,15 @@ else:
 
 import numpy as np  # noqa: E402
 
+from timing import median_us, profile_pose  # noqa: E402
+
 
 def _setup() -> dict[str, Callable[[], object]]:
-    """The timed closures on the profile pose: "mkp_core" (one patch) and "hot_step" (one wheelset pose)."""
-    from mkpyaw_ros.geometry.contact_geometry import ContactGeometry
-    from mkpyaw_ros.geometry.table import TabulatedGeometry, cached_table
-    from mkpyaw_ros.geometry.track import TrackSetup, WheelsetPose, parse_cant
-    from mkpyaw_ros.materials import STEEL
-    from mkpyaw_ros.models import mkp_core as MC
-    from mkpyaw_ros.models.hot_path import HotPath
-    from mkpyaw_ros.models.mkp_solver import EPSILON_MKP
-
-    cg = ContactGeometry("S1002", "S1002", "60E1", "60E1", TrackSetup(cant_rad=parse_cant("1:40")))
-    tg = TabulatedGeometry(cg, cached_table(cg)[0])
-    hp = HotPath(tg, "mkp-yaw-3d")
-    rc = cg.rigid_contact(3.0, 0.02)
-    pose = WheelsetPose(3.0, rc.vertical_mm + 0.08, rc.roll_rad, 0.02)
-    P = (pose.lateral_mm, pose.vertical_mm, pose.roll_rad, pose.yaw_rad)
-    g = cg.wheel(pose, "right")
-    a = g._axis_data
-    i = np.nonzero(a[2] < 0.08)[0]
-    crop = [np.ascontiguousarray(a[k, i[0] - 2:i[-1] + 3]) for k in range(4)]
-    crop[3] = crop[3] / math.cos(g.theta_c_rad)
-    leg = MC.legendre_transform(8)
-    no_levels = np.zeros(0)
-
-    def model() -> object:
-        return MC.mkp_core(*crop, 0.08, EPSILON_MKP, True, True, True, False, -16.0, 1, 200, True, 5, *leg,
-                           STEEL.E_star_MPa, *MC.GAUSS, no_levels)
-
-    return {"mkp_core": model, "hot_step": lambda: hp.step(*P), "_crop": lambda: crop}
+    """The timed closures on the profile pose (``timing.profile_pose``): "mkp_core" (one patch) and
+    "hot_step" (one wheelset pose)."""
+    c = profile_pose()
+    hp, P, crop = c["hp"], c["P"], c["crop"]
+    return {"mkp_core": c["model"], "hot_step": lambda: hp.step(*P), "_crop": lambda: crop}
 
 
 def pairs_of(crop: list[np.ndarray], out: tuple) -> np.ndarray:
@@ -80,14 +59,6 @@ def pairs_of(crop: list[np.ndarray], out: tuple) -> np.ndarray:
     return np.ascontiguousarray(np.array(rows))
 
 
-def _median_us(fn: Callable[[], object], n: int) -> float:
-    fn()
-    ts = []
-    for _ in range(n):
-        t = time.perf_counter()
-        fn()
-        ts.append(time.perf_counter() - t)
-    return statistics.median(ts) * 1e6
 
 
 def _pair_loops():
@@ -122,7 +93,7 @@ def _worker(root: str) -> None:
     print("ready", flush=True)
     for line in sys.stdin:
         name, n = line.split()
-        print(_median_us(fns[name], int(n)), flush=True)
+        print(median_us(fns[name], int(n)), flush=True)
 
 
 def main(quick: bool = False, old_tree: str | None = None) -> list[dict]:
@@ -151,7 +122,7 @@ def main(quick: bool = False, old_tree: str | None = None) -> list[dict]:
     times: dict[str, list[float]] = {f"{k}_{v}": [] for k in ("mkp_core", "hot_step") for v in ("new", "old")}
     for _ in range(3 if quick else 7):
         for k in ("mkp_core", "hot_step"):
-            times[f"{k}_new"].append(_median_us(fns[k], n))
+            times[f"{k}_new"].append(median_us(fns[k], n))
             if worker is not None:
                 worker.stdin.write(f"{k} {n}\n")   # type: ignore[union-attr]
                 worker.stdin.flush()               # type: ignore[union-attr]

@@ -20,10 +20,11 @@ from __future__ import annotations
 import argparse
 import statistics
 import sys
-import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from timing import median_us  # noqa: E402
 
 from mkpyaw_ros.contact import solve_wheel  # noqa: E402
 from mkpyaw_ros.geometry.contact_geometry import ContactGeometry  # noqa: E402
@@ -40,15 +41,6 @@ def _solve(geom, label: str):
     return solve_wheel(geom, name, approach_mm=0.08, **opts)
 
 
-def _median_us(fn, n: int) -> float:
-    """Median wall time (µs) of n calls after one warm-up call."""
-    fn()
-    ts = []
-    for _ in range(n):
-        t = time.perf_counter()
-        fn()
-        ts.append(time.perf_counter() - t)
-    return statistics.median(ts) * 1e6
 
 
 def main(quick: bool = False) -> list[dict]:
@@ -67,7 +59,7 @@ def main(quick: bool = False) -> list[dict]:
         for _ in range(repeats):
             for k, fn in fns.items():
                 n = (2 if quick else 5) if k == "kvm" else (50 if quick else 300)
-                blocks[k].append(_median_us(fn, n))
+                blocks[k].append(median_us(fn, n))
         times = {k: statistics.median(v) for k, v in blocks.items()}
         best = {k: min(v) for k, v in blocks.items()}
         t_geom = times["geometry"]

@@ -29,6 +29,8 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from timing import median_us  # noqa: E402
 
 from mkpyaw_ros.contact import solve_wheel  # noqa: E402
 from mkpyaw_ros.engine.convert import wheel_to_si  # noqa: E402
@@ -48,14 +50,6 @@ APPROACH_MM = 0.08
 HEADER = cdr.ENCAPSULATION + b"\x01\x00\x00\x00\x02\x00\x00\x00\x06\x00\x00\x00track\x00"
 
 
-def _median_us(fn, n: int) -> float:
-    fn()
-    ts = []
-    for _ in range(n):
-        t = time.perf_counter()
-        fn()
-        ts.append(time.perf_counter() - t)
-    return statistics.median(ts) * 1e6
 
 
 def _timings(cg, hp, hp_pub, pose: WheelsetPose, quick: bool) -> dict[str, list[float]]:
@@ -79,7 +73,7 @@ def _timings(cg, hp, hp_pub, pose: WheelsetPose, quick: bool) -> dict[str, list[
     for _ in range(3 if quick else 7):
         for k, fn in fns.items():
             n = (1 if quick else 3) if k == "kvm_wheel" else (50 if quick else 300)
-            blocks[k].append(_median_us(fn, n))
+            blocks[k].append(median_us(fn, n))
     return blocks
 
 
@@ -151,7 +145,7 @@ def _two_patch_rows(cg, tg, quick: bool) -> list[dict]:
         blocks: dict[str, list[float]] = {k: [] for k in fns}
         for _ in range(3 if quick else 7):
             for k, fn in fns.items():
-                blocks[k].append(_median_us(fn, 30 if quick else 200))
+                blocks[k].append(median_us(fn, 30 if quick else 200))
         hot_w = statistics.median(blocks["hot"]) / 2.0
         dir_w = statistics.median(blocks["direct"]) / 2.0
         hp.step(*P)

@@ -20,54 +20,31 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from mkpyaw_ros.contact import solve_wheel  # noqa: E402
 from mkpyaw_ros.engine.convert import wheel_to_si  # noqa: E402
-from mkpyaw_ros.geometry.contact_geometry import ContactGeometry  # noqa: E402
-from mkpyaw_ros.geometry.table import TabulatedGeometry, cached_table  # noqa: E402
-from mkpyaw_ros.geometry.track import TrackSetup, WheelsetPose, parse_cant  # noqa: E402
-from mkpyaw_ros.models.hot_path import HotPath  # noqa: E402
 from mkpyaw_ros.session import cdr  # noqa: E402
+from timing import profile_pose  # noqa: E402
 
 MODEL = "mkp-yaw-3d"
 HEADER = cdr.ENCAPSULATION + b"\x01\x00\x00\x00\x02\x00\x00\x00\x06\x00\x00\x00track\x00"
 
 
 def main(path: str, n: int) -> None:
-    cg = ContactGeometry("S1002", "S1002", "60E1", "60E1", TrackSetup(cant_rad=parse_cant("1:40")))
-    tg = TabulatedGeometry(cg, cached_table(cg)[0])
-    hp = HotPath(tg, MODEL)
-    rc = cg.rigid_contact(3.0, 0.02)
-    pose = WheelsetPose(3.0, rc.vertical_mm + 0.08, rc.roll_rad, 0.02)
-    P = (pose.lateral_mm, pose.vertical_mm, pose.roll_rad, pose.yaw_rad)
+    case = profile_pose(MODEL)
+    cg, hp, pose, P = case["cg"], case["hp"], case["pose"], case["P"]
 
     def direct() -> bytes:
         w = [wheel_to_si(solve_wheel(cg.wheel(pose, s), MODEL), s) for s in ("left", "right")]
         return cdr.encode_wheelset_contact(HEADER, b"ws0", MODEL.encode(), b"penetration", 0.0, 1, w[0], w[1])
 
-    import math
-
-    import numpy as np
-
     from mkpyaw_ros.geometry.locus import wheel_analysis, wheel_kernel
     from mkpyaw_ros.geometry.locus_window import fill_range
-    from mkpyaw_ros.materials import STEEL
-    from mkpyaw_ros.models import mkp_core as MC
     from mkpyaw_ros.models.hot_path import WINDOW_MARGIN_MM, _window
-    from mkpyaw_ros.models.mkp_solver import EPSILON_MKP
 
     tb = cg._tables["right"]
-    g = cg.wheel(pose, "right")
-    a = g._axis_data
-    i = np.nonzero(a[2] < 0.08)[0]
-    crop = [np.ascontiguousarray(a[k, i[0] - 2:i[-1] + 3]) for k in range(4)]
-    crop[3] = crop[3] / math.cos(g.theta_c_rad)
-    leg = MC.legendre_transform(8)
-    no_levels = np.zeros(0)
-
-    def model() -> None:   # one patch: the coupled rule adds no levels; R = R_w / cos(theta_c) (same cost)
-        MC.mkp_core(*crop, 0.08, EPSILON_MKP, True, True, True, False, -16.0, 1, 200, True, 5, *leg, STEEL.E_star_MPa,
-                    *MC.GAUSS, no_levels)
+    model = case["model"]   # one patch: the coupled rule adds no levels; R = R_w / cos(theta_c) (same cost)
 
     S = hp._part["right"]    # views of the hot path's right-wheel state (after hp.step: its pose in par)
     hp.step(*P)

@@ -206,15 +206,21 @@ def _corner(A: float, c: float, u1: float, u2: float) -> float:
     """Strip integral near the table's corner singularity (|c| ~ A with an end of the strip near the
     target in eta, ``strip_table.in_corner``): the singular split with 64 nodes per side (``_sides`` on
     ``_L64``; converged to ~1e-12 relative there, as the table's builder)."""
-    q = -c / A
-    q = min(max(q, -1.0), 1.0)
-    th0 = math.asin(q)
+    return _split(A, c, u1, u2, _L64)
+
+
+@njit(cache=True, fastmath=True, error_model="numpy", inline="always")
+def _split(A: float, c: float, u1: float, u2: float, lanes: np.ndarray) -> float:
+    """The singular split on ``lanes`` (``_side_lanes``): theta split at theta* = asin(-c / A) (clamped), the
+    weight at the singular point subtracted and integrated exactly (rectangle formula, ``_rect``), both sides
+    by ``_sides`` (mm^2)."""
+    th0 = math.asin(min(max(-c / A, -1.0), 1.0))
     w0 = 0.0
     exact = 0.0
     if abs(c) < A:
         w0 = math.sqrt(A * A - c * c)
         exact = w0 * _rect(c - A, c + A, u1, u2)
-    return exact + _sides(A, c, u1, u2, th0, w0, _L64)
+    return exact + _sides(A, c, u1, u2, th0, w0, lanes)
 
 
 @njit(cache=True, fastmath=True, error_model="numpy", inline="always")
@@ -280,12 +286,6 @@ def strip_integral_split(A: float, c: float, u1: float, u2: float, order: int,
             if umin >= 0.5 * A:
                 return _far(A, c, u1, u2, _CX8, _CW8)
             return _far(A, c, u1, u2, _CX12, _CW12)
-    q = -c / A
-    if q > 1.0:
-        q = 1.0
-    elif q < -1.0:
-        q = -1.0
-    th0 = math.asin(q)
     if order == 0:   # adaptive: 5 nodes per side near the target, 3 where the integrand is smooth
         order = 5
         if not (u1 < 0.0 < u2):
@@ -301,13 +301,7 @@ def strip_integral_split(A: float, c: float, u1: float, u2: float, order: int,
         lanes = _L5
     else:
         lanes = _L3
-    # subtract the weight at the singular point and integrate that part exactly (rectangle formula)
-    w0 = 0.0
-    exact = 0.0
-    if abs(c) < A:
-        w0 = math.sqrt(A * A - c * c)
-        exact = w0 * _rect(c - A, c + A, u1, u2)
-    return exact + _sides(A, c, u1, u2, th0, w0, lanes)
+    return _split(A, c, u1, u2, lanes)
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
