@@ -578,7 +578,8 @@ def test_bad_input_gives_a_status_not_a_crash(s1002):
             TableGrid(**bad)
         assert isinstance(ei.value, MkpyawError) and isinstance(ei.value, ValueError)
     for model, opts in (("kp", {}), ("mkp-yaw", {"radius": "rolling"}), (MODEL, {"secondary": "local"}),
-                        (MODEL, {"epsilon": 1.5}), (MODEL, {"no_such_option": 1})):
+                        (MODEL, {"epsilon": 1.5}), (MODEL, {"no_such_option": 1}),
+                        (MODEL, {"window_margin_mm": -0.1}), (MODEL, {"window_margin_mm": math.nan})):
         with pytest.raises(ValueError):
             HotPath(tg, model, **opts)
 

@@ -368,6 +368,8 @@ class HotPath:
         st = mkp_solver._wheel_settings(mdl, options)
         if st.secondary not in ("paper", "coupled"):
             raise ValueError(f"hot path: secondary must be 'paper' or 'coupled', got {st.secondary!r}")
+        if not (math.isfinite(window_margin_mm) and window_margin_mm >= 0.0):
+            raise ValueError(f"hot path: window_margin_mm must be finite and >= 0 mm, got {window_margin_mm!r}")
         material = material or STEEL
         self.tg = tg
         self.cg = cg = tg.cg
