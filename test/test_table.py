@@ -323,6 +323,42 @@ def test_axis_span_equals_the_whole_window_axis(wheel, s1002, car7216):
 
 
 @pytest.mark.parametrize("wheel", ["S1002", "measured_wheel_Car7216"])
+def test_combined_groups_are_solved_on_the_window(wheel, s1002, car7216):
+    """Two contact points the <4 mm / 4-8 mm rule combines (tread at Y ~ 0, tread + flange root at |Y| ~ 4-5.5
+    mm) on the window (``hot_regions._one_plane`` with the group crop; before, every such wheel ran again on the
+    whole profile): the same served decisions, patch counts and numbers to rounding as ``axis_span=False``,
+    which solves every combined group on the whole profile's restricted axis (the general path's), in both
+    modes of the approach; the window holds every wheel (no whole-profile run) where the reference needed
+    dozens.  (Groups with two minima exactly ``coupled_merge_mm`` apart, whose merge span hangs on the whole
+    axis' step, ``hot_regions._merge_span_matters``, still run on the whole profile: Car7216 at |Y| 1.3-2.4 mm,
+    test_axis_span_equals_the_whole_window_axis' grid, 36 of 362 wheels.)"""
+    cg, tg, _ = s1002 if wheel == "S1002" else car7216
+    Ys = np.round(np.concatenate([np.arange(-1.0, 1.001, 0.1), np.arange(3.8, 5.601, 0.1),
+                                  -np.arange(3.8, 5.601, 0.1)]), 3)
+    for fx in (DELTA, None):
+        lean = HotPath(tg, MODEL, fixed_approach_mm=fx)
+        whole = HotPath(tg, MODEL, fixed_approach_mm=fx, axis_span=False)
+        served = 0
+        for Y in Ys:
+            for psi in (0.0, 0.01, 0.02, 0.03, 0.05):
+                rc = cg.rigid_contact(float(Y), psi)
+                P = (float(Y), rc.vertical_mm + (0.1 if fx is None else 0.0), rc.roll_rad, psi)
+                ok = lean.step(*P)
+                assert ok == whole.step(*P), (fx, P)
+                served += ok
+                if ok:
+                    for side in ("left", "right"):
+                        a, b = lean.result[side], whole.result[side]
+                        assert a[W_NP] == b[W_NP], (fx, P, side)
+                        np.testing.assert_allclose(a, b, rtol=1e-8, atol=1e-9 * max(abs(b).max(), 1.0),
+                                                   err_msg=str((fx, P, side)))
+        runs = sum(whole.whole_profile_runs.values())
+        # measured 2026-12-22: 108 / 128 (S1002), 88 / 93 (Car7216) whole-profile runs of the reference; 0 here
+        assert served > 150 and runs > 40, (served, runs)
+        assert sum(lean.whole_profile_runs.values()) <= 0.05 * runs, (lean.whole_profile_runs, runs)
+
+
+@pytest.mark.parametrize("wheel", ["S1002", "measured_wheel_Car7216"])
 def test_window_margin_changes_nothing(wheel, s1002, car7216):
     """The window's margin (``hot_path.WINDOW_MARGIN_MM``: points with dz <= min + max(approach, threshold) /
     cos(theta_0) + margin) against a 1 mm margin (about five times the window the former rule, approach +

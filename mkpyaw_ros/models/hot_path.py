@@ -248,7 +248,8 @@ def _encode_wheel(buf, pos, side, res, msgs, msg_off, scratch):
 # n, nr, ns, nb (profile points, rail nodes, segments, rail blocks) in the int64 array ``lay``
 _PARTS = ("prof", "rz", "par", "work", "axis", "mins", "info", "crop", "seg", "rmin", "lb", "done", "sc", "res",
           "crop2")
-_N_SC = 15     # sc: sg, R0, h, s_climb, flange_angle, P0, dP, nP, F0, dF, nF, w0, wstep, axis_span, margin
+_N_SC = 16     # sc: sg, R0, h, s_climb, flange_angle, P0, dP, nP, F0, dF, nF, w0, wstep, axis_span, margin,
+#                      then the count of the side's runs on the whole profile (RETRY of the window)
 
 
 def _part_shapes(n: int, nr: int, ns: int, nb: int) -> tuple:
@@ -282,6 +283,7 @@ def _side(arena, tab, lay, Y, Z, phi, psi, fixed_delta, mp, gl_t, gl_w, leg_T, t
                    arena[o[13]:o[13] + RES_SIZE])
         if r != RETRY:
             return r
+        sc[15] += 1.0
     return FALLBACK
 
 
@@ -403,7 +405,7 @@ class HotPath:
             part["rmin"][:] = rmin
             part["sc"][:] = (-1.0 if side == "left" else 1.0, tb.R0, tb.h, tb.s_climb_mm, cg.flange_angle_rad, P0,
                              dP, nP, F0, dF, nF, w0, wstep, 1.0 if axis_span else 0.0,
-                             float(window_margin_mm))
+                             float(window_margin_mm), 0.0)
             lay = np.array(list(offs[:-1]) + [n, nr, seg.shape[0], rmin.size], np.int64)
             self._args.append((arena, d, lay))
             self.result[side] = part["res"]
@@ -414,6 +416,14 @@ class HotPath:
         self._prefix: dict = {}
         self.mode = mode.encode()
         self.step(0.0, 0.1, 0.0, 0.0)     # compile / load the cache
+        for side in ("left", "right"):
+            self._part[side]["sc"][15] = 0.0
+
+    @property
+    def whole_profile_runs(self) -> dict[str, int]:
+        """Per side, how many wheels the window did not hold (run again on the whole profile: a zone or
+        a combined group reaching beyond the window, ``_wheel``'s RETRY) since construction (diagnostic)."""
+        return {side: int(self._part[side]["sc"][15]) for side in ("left", "right")}
 
     def step(self, Y: float, Z: float, phi: float, psi: float) -> bool:
         """Both wheels at the pose (mm, rad); results in ``self.result``; False -> use the general path."""

@@ -26,10 +26,13 @@ from ..geometry.locus import wheel_analysis
 from ..geometry.regions import COMBINE_GAP_ERROR, COMBINE_MM, SEPARATE_MM, SIMILAR_GAP_ERROR, plane_gap_error
 
 from .hot_plane import FALLBACK, MAX_PATCHES, N_PATCH, N_WHEEL, by_force, crop_axis, solve_plane, sort_patches, totals  # noqa: E402
+from .mkp_core import basins_below
 
 _plane_gap_error = njit(cache=True)(plane_gap_error)     # the one rule, compiled
 
 GROUP_CROP_NODES = 2    # a combined group's axis: the nodes f < approach plus this many on each side
+WINDOW_EDGE_NODES = 4   # on a window: the run f < approach at least this many nodes inside the group's limits
+MERGE_SPAN_REL = 1e-9   # relative rounding of the merge span merge_mm / dy covered by ``_merge_span_matters``
 LIMIT_TIE_MM = 1e-9     # regions._combined's slack: a main-axis node this near a group limit is a tie
 RETRY = -2      # internal: a region reaches beyond the window; ``_side`` runs the wheel on the whole profile
 
@@ -187,6 +190,31 @@ def combined(ea, eb, theta_a, theta_b):
 
 
 @njit(cache=True)
+def _near_window_end(axis, m, approach, y_window, y_cut):
+    """Whether a region's run f < approach on its basin's main axis (first ``m`` nodes) comes within
+    WINDOW_EDGE_NODES of the axis end that lies at the window's end (where the window's axis ends before
+    the whole profile's and its end nodes lack the Bessel term).  The basin's other end is the separating
+    maximum, the same in the window as on the whole profile.  y_window, y_cut: the locus' track y (mm,
+    kernel frame) at the basin's window-side point and at the separating maximum; the axis runs with track
+    y (cos(theta) > 0), so the window side is its first node when y_window < y_cut (a point without a
+    locus value: True)."""
+    if not (math.isfinite(y_window) and math.isfinite(y_cut)):
+        return True
+    ia = -1
+    ib = -1
+    for i in range(m):
+        if axis[2, i] < approach:
+            if ia < 0:
+                ia = i
+            ib = i
+    if ia < 0:
+        return False
+    if y_window < y_cut:
+        return ia <= WINDOW_EDGE_NODES
+    return ib >= m - 1 - WINDOW_EDGE_NODES
+
+
+@njit(cache=True)
 def order_as_merged(res, npch, merged, fixed):
     """Put the patches in ``contact._per_region``'s order: sorted by falling force when the result is merged
     (``contact._merge``), the model's own order when its one result is returned as it is.  Which of the two
@@ -251,11 +279,11 @@ def two_regions(prof, par, work, axis, mins, info, crop, crop2, a, b, sliced, re
                 par[8] = -1.0
                 return RETRY
             cb = crop if k == 0 else crop2
-            edge = 4 if sliced else 0
-            nk = crop_axis(axis, m, dk, sg, cb, edge)
-            if nk < 0 and sliced:     # the zone's edges may lie beyond the window: the whole profile
-                par[8] = -1.0
+            if sliced and _near_window_end(axis, m, dk, work[1, a + (0 if lower else b - a - 1)],
+                                           work[1, a + cut]):
+                par[8] = -1.0       # the zone's edge may lie beyond the window: the whole profile
                 return RETRY
+            nk = crop_axis(axis, m, dk, sg, cb, 0)
         rg[k, 0], rg[k, 1], rg[k, 2], rg[k, 3], rg[k, 4] = dk, th, info[5], info[6], info[7]
         rg[k, 5], rg[k, 6] = nk, 1.0 if live else 0.0
         for e in range(2):      # the basin axis' ends seen in O's plane (regions._combined's limits, kernel frame)
@@ -304,6 +332,26 @@ def two_regions(prof, par, work, axis, mins, info, crop, crop2, a, b, sliced, re
 
 
 @njit(cache=True)
+def _merge_span_matters(f, level, merge_below, prominence, merge_mm, dy):
+    """Whether the coupled rule's basins of ``f`` (``mkp_core.basins_below`` at ``level``) hang on the last
+    bits of the axis step ``dy`` (mm) its merge span ``merge_mm / dy`` is counted in: two minima exactly
+    that many nodes apart (the span is compared with whole node counts, so the spans just below and just
+    above cover every step that rounds to ``dy``).  False without the coupled rule (``prominence`` 0)."""
+    if not prominence > 0.0:
+        return False
+    span = merge_mm / dy
+    lo = basins_below(f, level, prominence, merge_below, span * (1.0 - MERGE_SPAN_REL))
+    hi = basins_below(f, level, prominence, merge_below, span * (1.0 + MERGE_SPAN_REL))
+    if lo.shape[0] != hi.shape[0]:
+        return True
+    for i in range(lo.shape[0]):
+        for c in range(3):
+            if lo[i, c] != hi[i, c]:
+                return True
+    return False
+
+
+@njit(cache=True)
 def _one_plane(prof, par, work, axis, mins, info, crop, a, b, sliced, r2, sg, rg, flange_angle, phik, psik, delta,
                theta_O, dzc_O, tab, cj, ck, cw, w0, wstep, eps, clip, correction, yaw, xd_scaled, strip_mm, min_strips,
                max_strips, coupled, order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, prominence, merge_mm,
@@ -312,14 +360,19 @@ def _one_plane(prof, par, work, axis, mins, info, crop, a, b, sliced, r2, sg, rg
     plane on O's main axis restricted to the members' basins (``rg[:, 7:9]``: their axis ends in O's plane),
     at the approach ``regions.region_approach_mm`` gives the group; flange flags from both contact points.
     The model sees that whole restricted axis (its coupled secondary rule over several basins depends on
-    more than the nodes f < delta); RETRY on a window (the whole profile gives the whole axis)."""
+    more than the nodes f < delta), or with ``HotPath(axis_span=True)`` its nodes f < d plus
+    GROUP_CROP_NODES.  On a window (``sliced``) only the latter: the window's basins end at the window, so
+    its limits lie inside the whole profile's, and the crop must lie WINDOW_EDGE_NODES inside them (where
+    the window's axis nodes are the whole axis' own); the one number of the whole restricted axis the crop
+    cannot know, the step its first node gives the coupled rule's merge span, must not matter
+    (``_merge_span_matters``).  Anything else on a window: RETRY (the whole profile)."""
     ct_O = math.cos(theta_O)
     a_O = -dzc_O * ct_O
     d = a_O + (delta - a_O) * ct_O / ct_O       # region_approach_mm of the group (same plane as O)
-    if sliced:
-        return RETRY        # the group's axis is O's whole axis within its limits: the whole profile
-    par[8] = -1.0
     crop_group = par[11] != 0.0     # HotPath(axis_span=True): the group's axis cropped to f < d
+    if sliced and not crop_group:
+        return RETRY        # the group's whole restricted axis: the whole profile
+    par[8] = -1.0
     par[11] = 0.0           # the whole axis
     wheel_analysis(prof[:, a:b], par, work[:, a:b], axis, mins, info)     # O's axis again
     m = int(info[13])
@@ -350,7 +403,9 @@ def _one_plane(prof, par, work, axis, mins, info, crop, a, b, sliced, r2, sg, rg
                 crop[r, n] = axis[r, q]
             n += 1
     if s1 - s0 < 2 or not (min(crop[2, 0], crop[2, s0]) >= d and min(crop[2, n - 1], crop[2, s1 - 1]) >= d):
-        return FALLBACK     # too short, or a patch would reach the limits (the general path: a message)
+        # too short, or a patch would reach the limits (the general path: a message); a window's limits are
+        # not the whole profile's
+        return RETRY if sliced else FALLBACK
     # the solves: (0, n) and, when a node ties with a limit, (s0, s1) without the tying nodes; each counts the
     # coupled rule's merge span in its own axis' first step (mkp_solver: merge_mm / axis.dy_mm)
     nvar = 2 if (s0 > 0 or s1 < n) else 1
@@ -369,13 +424,17 @@ def _one_plane(prof, par, work, axis, mins, info, crop, a, b, sliced, r2, sg, rg
                     ia = j
                 ib = j
         found = ia >= 0
+        inside = found and ia > s0 + WINDOW_EDGE_NODES and ib < s1 - 1 - WINDOW_EDGE_NODES
         ia = max(ia - GROUP_CROP_NODES, 0)
         ib = min(ib + GROUP_CROP_NODES, n - 1)
+        if sliced and not (inside and not _merge_span_matters(crop[2, ia:ib + 1], d, eps * d, prominence,
+                                                              merge_mm, spans[0, 2])):
+            return RETRY
         if found and ia >= s0 and ib < s1:
             for v in range(2):
                 spans[v, 0], spans[v, 1] = ia, ib + 1
-            if nvar == 2 and spans[1, 2] == spans[0, 2]:
-                nvar = 1
+            if nvar == 2 and (spans[1, 2] == spans[0, 2] or sliced):
+                nvar = 1        # (sliced: the step does not matter, _merge_span_matters)
     pts = np.empty((2, 9))
     pts[0, :] = mins[0, :]
     pts[1, :] = mins[r2, :]
