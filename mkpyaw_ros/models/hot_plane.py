@@ -27,19 +27,25 @@ _OK, _NO, _FL = int(ContactStatus.OK), int(ContactStatus.NO_CONTACT), int(Contac
 
 
 @njit(cache=True)
+def run_span(f, m, level):
+    """First and last index i < m with f[i] < level ((-1, -1) for none)."""
+    ia = -1
+    ib = -1
+    for i in range(m):
+        if f[i] < level:
+            if ia < 0:
+                ia = i
+            ib = i
+    return ia, ib
+
+
+@njit(cache=True)
 def crop_axis(axis, m, delta, sg, crop, edge):
     """The main axis cropped to the nodes with f < delta plus two on each side, in output order (the left
     wheel mirrored, as ContactGeometry._build) into ``crop``.  Returns the node count, 0 when no node has
     f < delta, -1 when the run comes within ``edge`` nodes of the axis' ends (the general path's axis
     goes on there, or a patch reaches the end of the profile data)."""
-    f_k = axis[2]
-    ia = -1
-    ib = -1
-    for i in range(m):
-        if f_k[i] < delta:
-            if ia < 0:
-                ia = i
-            ib = i
+    ia, ib = run_span(axis[2], m, delta)
     if ia < 0:
         return 0
     if ia <= edge or ib >= m - 1 - edge:
@@ -208,4 +214,5 @@ def sort_patches(res, npch):
 
 
 __all__ = ["FALLBACK", "MAX_PATCHES", "N_WHEEL", "N_PATCH", "RES_SIZE", "W_STATUS", "W_APPROACH", "W_N", "W_FX", "W_FY",
-           "W_FZ", "W_PMAX", "W_NP", "W_MSG", "by_force", "crop_axis", "solve_plane", "sort_patches", "totals"]
+           "W_FZ", "W_PMAX", "W_NP", "W_MSG", "by_force", "crop_axis", "run_span", "solve_plane",
+           "sort_patches", "totals"]

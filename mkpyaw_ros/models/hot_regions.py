@@ -25,7 +25,8 @@ from numba import njit
 from ..geometry.locus import wheel_analysis
 from ..geometry.regions import COMBINE_GAP_ERROR, COMBINE_MM, SEPARATE_MM, SIMILAR_GAP_ERROR, plane_gap_error
 
-from .hot_plane import FALLBACK, MAX_PATCHES, N_PATCH, N_WHEEL, by_force, crop_axis, solve_plane, sort_patches, totals  # noqa: E402
+from .hot_plane import (FALLBACK, MAX_PATCHES, N_PATCH, N_WHEEL, by_force, crop_axis, run_span, solve_plane,  # noqa: E402
+                        sort_patches, totals)
 from .mkp_core import basins_below
 
 _plane_gap_error = njit(cache=True)(plane_gap_error)     # the one rule, compiled
@@ -200,13 +201,7 @@ def _near_window_end(axis, m, approach, y_window, y_cut):
     locus value: True)."""
     if not (math.isfinite(y_window) and math.isfinite(y_cut)):
         return True
-    ia = -1
-    ib = -1
-    for i in range(m):
-        if axis[2, i] < approach:
-            if ia < 0:
-                ia = i
-            ib = i
+    ia, ib = run_span(axis[2], m, approach)
     if ia < 0:
         return False
     if y_window < y_cut:
@@ -416,13 +411,7 @@ def _one_plane(prof, par, work, axis, mins, info, crop, a, b, sliced, r2, sg, rg
         # the nodes f < d plus GROUP_CROP_NODES on each side give the same patches as the whole restricted axis
         # (mkp_core and the coupled rule read nothing beyond a run's neighbours; the one far dependence is the
         # merge span's step, kept above) when no limit node or tie is among them: both solves on that crop
-        ia = -1
-        ib = -1
-        for j in range(n):
-            if crop[2, j] < d:
-                if ia < 0:
-                    ia = j
-                ib = j
+        ia, ib = run_span(crop[2], n, d)
         found = ia >= 0
         inside = found and ia > s0 + WINDOW_EDGE_NODES and ib < s1 - 1 - WINDOW_EDGE_NODES
         ia = max(ia - GROUP_CROP_NODES, 0)
