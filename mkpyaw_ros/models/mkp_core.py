@@ -12,7 +12,9 @@ import numpy as np
 from numba import njit
 
 from ..geometry.gap import x_curvature
-from ..geometry.locus import _normal_angle   # contact-plane inclination of one locus point (rad), inlined
+# FASTMATH: LLVM fast-math flags that keep NaN / inf semantics; _normal_angle: the contact-plane inclination of one
+# locus point (rad), inlined
+from ..geometry.locus import FASTMATH, _normal_angle
 from .kernel import GAUSS, strip_displacement, strip_integral
 
 # meta columns of one patch
@@ -21,7 +23,7 @@ from .kernel import GAUSS, strip_displacement, strip_integral
 N_META = 17
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
 def _interp_u(y0: float, idy: float, arr: np.ndarray, q: float) -> float:
     """Linear interpolation on the uniform grid y0 + k dy (idy = 1/dy), clamped at the ends."""
     n = arr.shape[0]
@@ -35,24 +37,31 @@ def _interp_u(y0: float, idy: float, arr: np.ndarray, q: float) -> float:
     return arr[k] * (1.0 - t) + arr[k + 1] * t
 
 
-@njit(cache=True)
-def _a_of(y0, idy, f, R, q, delta, level, ym, alpha, gamma, ybl, ybr, clip):
-    """Corrected half-length a(q) (Eq. 25 with the A.6 clip), mm."""
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH, inline="always")
+def _a_dw(y0, idy, f, R, q, delta, level, ym, alpha, gamma, ybl, ybr, clip):
+    """Corrected half-length a(q) (Eq. 25 with the A.6 clip), mm, and the compressed gap delta - f(q), mm
+    (the clip's and the pressure's, Eq. 33, one interpolation)."""
     s = ym + (q - ym) / gamma
     a = 0.0
     if ybl <= s <= ybr:
         g = level - _interp_u(y0, idy, f, s)
         if g > 0.0:
             a = alpha * math.sqrt(2.0 * _interp_u(y0, idy, R, s) * g)
+    dw = delta - _interp_u(y0, idy, f, q)
     if clip and a > 0.0:
-        g = delta - _interp_u(y0, idy, f, q)
-        c = math.sqrt(2.0 * _interp_u(y0, idy, R, q) * g) if g > 0.0 else 0.0
+        c = math.sqrt(2.0 * _interp_u(y0, idy, R, q) * dw) if dw > 0.0 else 0.0
         if c < a:
             a = c
-    return a
+    return a, dw
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH, inline="always")
+def _a_of(y0, idy, f, R, q, delta, level, ym, alpha, gamma, ybl, ybr, clip):
+    """Corrected half-length a(q) (Eq. 25 with the A.6 clip), mm."""
+    return _a_dw(y0, idy, f, R, q, delta, level, ym, alpha, gamma, ybl, ybr, clip)[0]
+
+
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
 def _beta0(r):
     if r < 1e-6:
         r = 1e-6
@@ -64,7 +73,7 @@ def _beta0(r):
 _INVK = 1.0 / np.maximum(np.arange(64, dtype=np.float64), 1.0)   # 1/k for the Legendre recurrence
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
 def _legval(coef, t):
     """Legendre series sum c_k P_k(t)."""
     n = coef.shape[0]
@@ -81,7 +90,31 @@ def _legval(coef, t):
     return s
 
 
-@njit(cache=True)
+#: the p_max search's sub-samples: SUB_PER_STRIP per strip at fixed fractions; with the fixed strip count
+#: (strip_mm < 0, the default 16) their normalised positions t = -1 + (SUB_PER_STRIP j + m + 1/2) /
+#: (SUB_PER_STRIP nst / 2) are fixed, so P_k(t) is a table (``_sub_legendre``) instead of a recurrence per sample
+SUB_PER_STRIP = 4
+SUB_TABLE_STRIPS = 16
+SUB_TABLE_TERMS = 16
+
+
+def _sub_legendre(nst: int, nterms: int) -> np.ndarray:
+    """P_k(t_q), k < nterms, at the nst * SUB_PER_STRIP sub-sample positions of a patch of nst equal strips
+    (the recurrence of ``_legval``)."""
+    nq = nst * SUB_PER_STRIP
+    t = -1.0 + (np.arange(nq) + 0.5) / (0.5 * nq)
+    P = np.empty((nq, nterms))
+    P[:, 0] = 1.0
+    P[:, 1] = t
+    for k in range(2, nterms):
+        P[:, k] = ((2 * k - 1) * t * P[:, k - 1] - (k - 1) * P[:, k - 2]) / k
+    return P
+
+
+_PSUB = _sub_legendre(SUB_TABLE_STRIPS, SUB_TABLE_TERMS)
+
+
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
 def mkp_core(y: np.ndarray, xd: np.ndarray, f: np.ndarray, R: np.ndarray, delta: float, eps: float,
              clip: bool, correction: bool, yaw: bool, xd_scaled: bool, strip_mm: float, min_strips: int,
              max_strips: int, coupled: bool, order: int, gl_t: np.ndarray, gl_w: np.ndarray, leg_T: np.ndarray,
@@ -270,17 +303,24 @@ def mkp_core(y: np.ndarray, xd: np.ndarray, f: np.ndarray, R: np.ndarray, delta:
         area = 0.0
         pmax = 0.0
         ypm = ym
-        for js in range(int(meta[p, M_S0]), int(meta[p, M_S1])):
+        s0p, s1p = int(meta[p, M_S0]), int(meta[p, M_S1])
+        table = s1p - s0p == SUB_TABLE_STRIPS and ntp <= SUB_TABLE_TERMS
+        ybl, ybr = meta[p, M_YBL], meta[p, M_YBR]
+        for js in range(s0p, s1p):
             lo, hi = strips[js, 0], strips[js, 1]
-            hs = 0.25 * (hi - lo)
-            for m in range(4):
+            hs = (1.0 / SUB_PER_STRIP) * (hi - lo)
+            for m in range(SUB_PER_STRIP):
                 yq = lo + (m + 0.5) * hs
-                a = _a_of(y0, idy, f, R, yq, delta, level, ym, alpha, gamma, meta[p, M_YBL], meta[p, M_YBR], clip)
+                a, dwr = _a_dw(y0, idy, f, R, yq, delta, level, ym, alpha, gamma, ybl, ybr, clip)
                 area += 2.0 * a * hs
                 if a > 0.0:
-                    tq = (2.0 * yq - (ylp + yrp)) / (yrp - ylp)
-                    Iq = _legval(coefs[p], tq)
-                    dwr = delta - _interp_u(y0, idy, f, yq)
+                    if table:
+                        row = SUB_PER_STRIP * (js - s0p) + m
+                        Iq = 0.0
+                        for k in range(ntp):
+                            Iq += coefs[p, k] * _PSUB[row, k]
+                    else:
+                        Iq = _legval(coefs[p], (2.0 * yq - (ylp + yrp)) / (yrp - ylp))
                     if Iq > 0.0 and dwr > 0.0:
                         pq = math.pi * E_star * dwr * a / Iq
                         if pq > pmax:
@@ -292,7 +332,7 @@ def mkp_core(y: np.ndarray, xd: np.ndarray, f: np.ndarray, R: np.ndarray, delta:
     return meta, strips[:ns], targets[:nt], coefs[:kp]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
 def runs_below(f: np.ndarray, level: float) -> np.ndarray:
     """Maximal runs of f < level: rows (first index, last index, index of the minimum)."""
     n = f.shape[0]
@@ -317,7 +357,7 @@ def runs_below(f: np.ndarray, level: float) -> np.ndarray:
     return out[:m]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
 def basins_below(f: np.ndarray, level: float, prominence: float, merge_below: float = -np.inf,
                  merge_span: float = np.inf) -> np.ndarray:
     """Basins of f < level: rows (first index, end index (exclusive), index of the minimum).  Every
@@ -377,7 +417,7 @@ def basins_below(f: np.ndarray, level: float, prominence: float, merge_below: fl
 N_RADIUS_SAMPLES = 7   # points per run of f < delta where the x-curvature of the 3-D gap is sampled
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
 def radius_sample_indices(i0: int, i1: int) -> np.ndarray:
     """The distinct grid indices i0 + round(k (i1 - i0) / 6), k = 0..6, of a run [i0, i1]."""
     n = N_RADIUS_SAMPLES
@@ -391,7 +431,7 @@ def radius_sample_indices(i0: int, i1: int) -> np.ndarray:
     return out[:m]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
 def gap_radius_scale(y, xd, f, R, Rn, delta, h_mm, mirror, xO, yO, dzO, theta_k, Y, Zc, phi, psi,
                      w0, wstep, Rv, Dv, r0, rstep, rz, axis_y, axis_yw):
     """R(y) of Eq. (24) from the 3-D gap (decision 1 of docs/model-notes.md), in place: on every run
@@ -427,7 +467,7 @@ def gap_radius_scale(y, xd, f, R, Rn, delta, h_mm, mirror, xO, yO, dzO, theta_k,
                 R[i] = Rn[i] / rho
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
 def coupled_levels(y, xd, f, R, delta, eps, clip, correction, yaw, xd_scaled, strip_mm, min_strips, max_strips,
                    order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, bas):
     """Per-point levels of secondary="coupled" for the basins ``bas`` (>= 2 rows of ``basins_below``):
@@ -487,7 +527,7 @@ S_ETA, S_A, S_XD, S_XL, S_XR, S_XP = range(6)
 P_XPM, P_X0, P_Y0, P_Z0, P_RW, P_ANG = range(6)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
 def mkp_wheel(ax, inv_cos, delta, eps, clip, correction, yaw, xd_scaled, strip_mm, min_strips, max_strips,
               coupled, order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, h_mm, mirror, sign, theta_out,
               prominence, merge_mm, zO, xO, yO, dzO, theta_k, Y, Zc, phi, psi, w0, wstep, Rv, Dv, r0, rstep, rz, axis_y,
