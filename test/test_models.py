@@ -212,6 +212,18 @@ def test_compiled_path_equals_numpy_oracle(kappa):
         np.testing.assert_allclose(rn.pressure_grid(x, y), rp.pressure_grid(x, y), atol=1e-8)
 
 
+@pytest.mark.parametrize("opts", [{"n_strips": 12}, {"strip_mm": 0.4}, {"n_targets": 18}])
+def test_compiled_p_max_search_equals_oracle_off_the_tabulated_discretisation(opts):
+    # the p_max search takes P_k at its sub-samples from a table for 16 equal strips and <= 16 targets
+    # (mkp_core._PSUB) and the Legendre recurrence otherwise: both against the oracle's numpy series
+    a = axis(0.4)
+    rn = mkp_yaw.solve_axis(a, DELTA, **opts)
+    rp = reference.solve_axis(a, DELTA, **opts)
+    assert rn.max_pressure_MPa == pytest.approx(rp.max_pressure_MPa, rel=1e-10)
+    assert rn.area_mm2 == pytest.approx(rp.area_mm2, rel=1e-10)
+    assert rn.normal_force_N == pytest.approx(rp.normal_force_N, rel=1e-10)
+
+
 def test_discretisation_converged_against_fine_reference():
     # defaults (8 Gauss targets, 16 strips, 5+5 theta nodes) vs 0.05 mm strips / 8+8 nodes / every strip:
     # measured <= 0.06 % (force) and <= 0.05 % (p_max) on the spec A.10 gaps, <= 0.46 % on S1002/60E1
