@@ -360,7 +360,9 @@ def _one_plane(prof, par, work, axis, mins, info, crop, a, b, sliced, r2, sg, rg
     its limits lie inside the whole profile's, and the crop must lie WINDOW_EDGE_NODES inside them (where
     the window's axis nodes are the whole axis' own); the one number of the whole restricted axis the crop
     cannot know, the step its first node gives the coupled rule's merge span, must not matter
-    (``_merge_span_matters``).  Anything else on a window: RETRY (the whole profile)."""
+    (``_merge_span_matters``).  Anything else on a window: RETRY (the whole profile).  With the crop, O's axis
+    is built only where f < d can lie (``locus._node_span``), the whole of it only when the crop is not
+    inside the limits on the whole profile."""
     ct_O = math.cos(theta_O)
     a_O = -dzc_O * ct_O
     d = a_O + (delta - a_O) * ct_O / ct_O       # region_approach_mm of the group (same plane as O)
@@ -368,9 +370,6 @@ def _one_plane(prof, par, work, axis, mins, info, crop, a, b, sliced, r2, sg, rg
     if sliced and not crop_group:
         return RETRY        # the group's whole restricted axis: the whole profile
     par[8] = -1.0
-    par[11] = 0.0           # the whole axis
-    wheel_analysis(prof[:, a:b], par, work[:, a:b], axis, mins, info)     # O's axis again
-    m = int(info[13])
     lo = np.inf
     hi = -np.inf
     for k in range(2):
@@ -378,39 +377,51 @@ def _one_plane(prof, par, work, axis, mins, info, crop, a, b, sliced, r2, sg, rg
             v = sg * rg[k, 7 + e]
             lo = min(lo, v)
             hi = max(hi, v)
-    # O's axis (output order) within [lo, hi]: regions._combined's restriction (+-1e-9) and the solver's
-    # limit_columns (closed interval).  A node within LIMIT_TIE_MM of a limit is in or out by the last bits of
-    # the limit (region 0's ends are O's nodes rotated by 0): solved with and without such nodes, served when
-    # both give the same patches
-    n = 0
-    s0 = 0
-    s1 = 0
-    for j in range(m):
-        q = j if sg > 0.0 else m - 1 - j
-        v = sg * axis[0, q] + 0.0
-        if lo - LIMIT_TIE_MM <= v <= hi + LIMIT_TIE_MM:
-            if v < lo + LIMIT_TIE_MM:
-                s0 = n + 1
-            if v <= hi - LIMIT_TIE_MM:
-                s1 = n + 1
-            crop[0, n] = v
-            for r in range(1, 6):
-                crop[r, n] = axis[r, q]
-            n += 1
-    if s1 - s0 < 2 or not (min(crop[2, 0], crop[2, s0]) >= d and min(crop[2, n - 1], crop[2, s1 - 1]) >= d):
-        # too short, or a patch would reach the limits (the general path: a message); a window's limits are
-        # not the whole profile's
-        return RETRY if sliced else FALLBACK
-    # the solves: (0, n) and, when a node ties with a limit, (s0, s1) without the tying nodes; each counts the
-    # coupled rule's merge span in its own axis' first step (mkp_solver: merge_mm / axis.dy_mm)
-    nvar = 2 if (s0 > 0 or s1 < n) else 1
     spans = np.empty((2, 3))
-    spans[0, 0], spans[0, 1], spans[0, 2] = 0, n, crop[0, 1] - crop[0, 0]
-    spans[1, 0], spans[1, 1], spans[1, 2] = s0, s1, crop[0, s0 + 1] - crop[0, s0]
-    if crop_group:
-        # the nodes f < d plus GROUP_CROP_NODES on each side give the same patches as the whole restricted axis
-        # (mkp_core and the coupled rule read nothing beyond a run's neighbours; the one far dependence is the
-        # merge span's step, kept above) when no limit node or tie is among them: both solves on that crop
+    n = nvar = 0
+    for whole in (False, True):
+        # O's axis again: with the group crop first only where f < d can lie (``locus._node_span`` at d in
+        # O's plane; the crop and its checks read nothing else, every other node has f >= d), the whole axis
+        # when the crop is not inside the limits on the whole profile (the whole restricted axis is solved)
+        span = crop_group and not whole
+        par[11] = 1.0 if span else 0.0
+        par[12] = d
+        wheel_analysis(prof[:, a:b], par, work[:, a:b], axis, mins, info)
+        m = int(info[13])
+        # O's axis (output order) within [lo, hi]: regions._combined's restriction (+-1e-9) and the solver's
+        # limit_columns (closed interval).  A node within LIMIT_TIE_MM of a limit is in or out by the last bits
+        # of the limit (region 0's ends are O's nodes rotated by 0): solved with and without such nodes,
+        # served when both give the same patches
+        n = 0
+        s0 = 0
+        s1 = 0
+        for j in range(m):
+            q = j if sg > 0.0 else m - 1 - j
+            v = sg * axis[0, q] + 0.0
+            if lo - LIMIT_TIE_MM <= v <= hi + LIMIT_TIE_MM:
+                if v < lo + LIMIT_TIE_MM:
+                    s0 = n + 1
+                if v <= hi - LIMIT_TIE_MM:
+                    s1 = n + 1
+                crop[0, n] = v
+                for r in range(1, 6):
+                    crop[r, n] = axis[r, q]
+                n += 1
+        if s1 - s0 < 2 or not (min(crop[2, 0], crop[2, s0]) >= d and min(crop[2, n - 1], crop[2, s1 - 1]) >= d):
+            # too short, or a patch would reach the limits (the general path: a message); a window's limits
+            # are not the whole profile's
+            return RETRY if sliced else FALLBACK
+        # the solves: (0, n) and, when a node ties with a limit, (s0, s1) without the tying nodes; each counts
+        # the coupled rule's merge span in its own axis' first step (mkp_solver: merge_mm / axis.dy_mm)
+        nvar = 2 if (s0 > 0 or s1 < n) else 1
+        spans[0, 0], spans[0, 1], spans[0, 2] = 0, n, crop[0, 1] - crop[0, 0]
+        spans[1, 0], spans[1, 1], spans[1, 2] = s0, s1, crop[0, s0 + 1] - crop[0, s0]
+        if not crop_group:
+            break
+        # the nodes f < d plus GROUP_CROP_NODES on each side give the same patches as the whole restricted
+        # axis (mkp_core and the coupled rule read nothing beyond a run's neighbours; the one far dependence
+        # is the merge span's step, kept above) when no limit node or tie is among them: both solves on that
+        # crop
         ia, ib = run_span(crop[2], n, d)
         found = ia >= 0
         inside = found and ia > s0 + WINDOW_EDGE_NODES and ib < s1 - 1 - WINDOW_EDGE_NODES
@@ -424,6 +435,7 @@ def _one_plane(prof, par, work, axis, mins, info, crop, a, b, sliced, r2, sg, rg
                 spans[v, 0], spans[v, 1] = ia, ib + 1
             if nvar == 2 and (spans[1, 2] == spans[0, 2] or sliced):
                 nvar = 1        # (sliced: the step does not matter, _merge_span_matters)
+            break
     pts = np.empty((2, 9))
     pts[0, :] = mins[0, :]
     pts[1, :] = mins[r2, :]
