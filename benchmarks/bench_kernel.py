@@ -66,22 +66,18 @@ def _pair_loops():
 
     from mkpyaw_ros.models.kernel import GAUSS, strip_integral, strip_integral_split
 
-    @njit(cache=False)
-    def run_new(P, reps, t8, w8, t5, w5, t3, w3):
-        s = 0.0
-        for _ in range(reps):
-            for k in range(P.shape[0]):
-                s += strip_integral(P[k, 0], P[k, 1], P[k, 2], P[k, 3], 5, t8, w8, t5, w5, t3, w3)
-        return s
+    def loop(pair):
+        """A compiled loop of ``reps`` passes of ``pair`` over the rows (A, c, u1, u2) of P."""
+        @njit(cache=False)
+        def run(P, reps, t8, w8, t5, w5, t3, w3):
+            s = 0.0
+            for _ in range(reps):
+                for k in range(P.shape[0]):
+                    s += pair(P[k, 0], P[k, 1], P[k, 2], P[k, 3], 5, t8, w8, t5, w5, t3, w3)
+            return s
+        return run
 
-    @njit(cache=False)
-    def run_old(P, reps, t8, w8, t5, w5, t3, w3):
-        s = 0.0
-        for _ in range(reps):
-            for k in range(P.shape[0]):
-                s += strip_integral_split(P[k, 0], P[k, 1], P[k, 2], P[k, 3], 5, t8, w8, t5, w5, t3, w3)
-        return s
-
+    run_new, run_old = loop(strip_integral), loop(strip_integral_split)
     return (lambda P, r: run_new(P, r, *GAUSS)), (lambda P, r: run_old(P, r, *GAUSS))
 
 

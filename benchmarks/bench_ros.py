@@ -310,20 +310,28 @@ class _Bench:
         self.cl.close()
 
 
-def _ramp(b: _Bench, n_ws: int, rates, dur: float, label: str) -> dict:
-    """Raise the rate until it is not sustained (loss, or median > 20 ms, or the publisher cannot keep up)."""
+def ramp_rates(run, rates, label: str, note=None) -> tuple[float, float, float]:
+    """Raise the rate until it is not sustained (loss, or median > 20 ms, or the publisher cannot keep up):
+    ``run(rate)`` gives a run row; returns (highest sustained rate, its p99 (ms), highest rate with p99 <= 2 ms),
+    printing one line per rate after ``label`` (and ``note()`` in brackets, e.g. the load)."""
     best, best_p99, best_target = 0.0, float("nan"), 0.0
     for rate in rates:
-        r = b.run(n_ws, float(rate), dur)
+        r = run(float(rate))
         ok = r["lost"] == 0 and r["latency_median_ms"] <= 20.0 and r["achieved_publish_rate_hz"] > 0.9 * rate
-        print(f"  ramp {label} {n_ws} ws @ {rate:5.0f} Hz: median {r['latency_median_ms']:8.2f} ms, "
+        print(f"  ramp {label} @ {rate:5.0f} Hz: median {r['latency_median_ms']:8.2f} ms, "
               f"p99 {r['latency_p99_ms']:8.2f} ms, lost {r['lost']}"
-              f" -> {'sustained' if ok else 'not sustained'}", flush=True)
+              f" -> {'sustained' if ok else 'not sustained'}" + (f" ({note()})" if note else ""), flush=True)
         if not ok:
             break
         best, best_p99 = float(rate), r["latency_p99_ms"]
         if r["latency_p99_ms"] <= 2.0:
             best_target = float(rate)
+    return best, best_p99, best_target
+
+
+def _ramp(b: _Bench, n_ws: int, rates, dur: float, label: str) -> dict:
+    """``ramp_rates`` of ``n_ws`` wheelsets on their pose topics."""
+    best, best_p99, best_target = ramp_rates(lambda rate: b.run(n_ws, rate, dur), rates, f"{label} {n_ws} ws")
     return {"case": f"highest sustained rate per wheelset, {n_ws} wheelset(s), {label} "
                     "(no loss, no backlog: median <= 20 ms)", "rate_hz": best, "p99_ms_at_that_rate": best_p99,
             "highest_rate_with_p99_le_2ms": best_target, "total_poses_per_s": best * n_ws}

@@ -195,8 +195,10 @@ def main(quick: bool = False) -> list[dict]:
     return rows
 
 
-if __name__ == "__main__":
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+def run_cli(main, doc: str) -> None:
+    """The command line of a node benchmark: ``--quick``, then every summary row of ``main(quick)`` (rows with
+    kind "run" are the per-run details) and the total time."""
+    ap = argparse.ArgumentParser(description=doc.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true")
     t0 = time.perf_counter()
     out = main(ap.parse_args().quick)
@@ -205,3 +207,7 @@ if __name__ == "__main__":
         if row.get("kind") != "run":
             print(row)
     print(f"total {time.perf_counter() - t0:.0f} s")
+
+
+if __name__ == "__main__":
+    run_cli(main, __doc__)

@@ -24,7 +24,6 @@ within one run, and read them with the load printed beside them.
 """
 from __future__ import annotations
 
-import argparse
 import math
 import os
 import struct
@@ -247,19 +246,9 @@ def main(quick: bool = False) -> list[dict]:
 
 
 def _ramp(v: VehicleIO, rates: tuple, ramp_s: float, label: str) -> dict:
-    """Raise the vehicle-step rate until it is not sustained (loss, median > 20 ms, publisher late)."""
-    best = best_p99 = best_target = 0.0
-    for rate in rates:
-        r = v.run(float(rate), ramp_s)
-        ok = r["lost"] == 0 and r["latency_median_ms"] <= 20.0 and r["achieved_publish_rate_hz"] > 0.9 * rate
-        print(f"  ramp vehicle steps, {label} @ {rate:5.0f} Hz: median {r['latency_median_ms']:8.2f} ms, p99 "
-              f"{r['latency_p99_ms']:8.2f} ms, lost {r['lost']} -> {'sustained' if ok else 'not sustained'} "
-              f"({BT._uptime()})", flush=True)
-        if not ok:
-            break
-        best, best_p99 = float(rate), r["latency_p99_ms"]
-        if r["latency_p99_ms"] <= 2.0:
-            best_target = float(rate)
+    """``bench_ros.ramp_rates`` of the vehicle-step rate (loss, median > 20 ms, publisher late)."""
+    best, best_p99, best_target = BR.ramp_rates(lambda rate: v.run(rate, ramp_s), rates,
+                                                f"vehicle steps, {label}", BT._uptime)
     return {"bench": "vehicle", "case": f"highest sustained vehicle-step rate, {label} (4 wheelsets per step, "
             "recording child; no loss, median <= 20 ms)", "poses_set": label, "steps_per_s": best,
             "p99_ms_at_that_rate": best_p99, "highest_rate_with_p99_le_2ms": best_target,
@@ -267,12 +256,4 @@ def _ramp(v: VehicleIO, rates: tuple, ramp_s: float, label: str) -> dict:
 
 
 if __name__ == "__main__":
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--quick", action="store_true")
-    t0 = time.perf_counter()
-    out = main(ap.parse_args().quick)
-    print()
-    for row in out:
-        if row.get("kind") != "run":
-            print(row)
-    print(f"total {time.perf_counter() - t0:.0f} s")
+    BT.run_cli(main, __doc__)
