@@ -192,7 +192,7 @@ def test_decision_secondary_coupled_on_hollow_tread():
 
 
 def test_basins_split_at_the_separating_maximum():
-    from mkpyaw_ros.models.mkp_core import basins_below
+    from mkpyaw_ros.models.basins import basins_below
     f = np.array([0.09, 0.05, 0.0, 0.02, 0.03, 0.01, 0.0404, 0.0405, 0.06, 0.09, 0.02, 0.09])
     b = basins_below(f, 0.08, 1e-3).tolist()
     # [1..8]: minima at 2 and 5 (barrier 0.03 >> prominence) -> split at 4; minima 5 and 6? 6 is no minimum

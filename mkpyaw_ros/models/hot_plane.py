@@ -13,8 +13,9 @@ from numba import njit
 from ..geometry.locus import _normal_angle
 from ..geometry.table_kernel import curvature_at
 from ..results import ContactStatus
-from .mkp_core import (M_GAMMA, M_N, M_PMAX, M_YL, M_YM, M_YPM, M_YR, M_AREA, M_S0, M_S1, basins_below, coupled_levels,
-                       mkp_core, radius_sample_indices, runs_below)
+from .basins import basins_below, runs_below
+from .mkp_core import (M_GAMMA, M_N, M_PMAX, M_YL, M_YM, M_YPM, M_YR, M_AREA, M_S0, M_S1, coupled_levels, mkp_core,
+                       radius_sample_indices)
 
 FALLBACK = -1
 MAX_PATCHES = 16

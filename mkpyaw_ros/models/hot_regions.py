@@ -27,7 +27,7 @@ from ..geometry.regions import COMBINE_GAP_ERROR, COMBINE_MM, SEPARATE_MM, SIMIL
 
 from .hot_plane import (FALLBACK, MAX_PATCHES, N_PATCH, N_WHEEL, by_force, crop_axis, run_span, solve_plane,  # noqa: E402
                         sort_patches, totals)
-from .mkp_core import basins_below
+from .basins import basins_below
 
 _plane_gap_error = njit(cache=True)(plane_gap_error)     # the one rule, compiled
 
@@ -328,7 +328,7 @@ def two_regions(prof, par, work, axis, mins, info, crop, crop2, a, b, sliced, re
 
 @njit(cache=True)
 def _merge_span_matters(f, level, merge_below, prominence, merge_mm, dy):
-    """Whether the coupled rule's basins of ``f`` (``mkp_core.basins_below`` at ``level``) hang on the last
+    """Whether the coupled rule's basins of ``f`` (``basins.basins_below`` at ``level``) hang on the last
     bits of the axis step ``dy`` (mm) its merge span ``merge_mm / dy`` is counted in: two minima exactly
     that many nodes apart (the span is compared with whole node counts, so the spans just below and just
     above cover every step that rounds to ``dy``).  False without the coupled rule (``prominence`` 0)."""

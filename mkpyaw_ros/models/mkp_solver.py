@@ -21,6 +21,7 @@ from ..geometry.protocol import WheelGeometryLike
 from ..materials import STEEL, MaterialPair
 from ..results import ContactStatus, PatchResult, WheelContactResult
 from . import mkp_core as C
+from .basins import basins_below
 from .patches import half_length, xd_at
 from .wheel import (RADIUS_H_MM, RADIUS_RULES, ModelOptionError, assembled_result, checked_approach,
                     fill_from_geometry, limit_columns, limited_axis, mark_flange, prepared_axis, unsolvable)
@@ -143,7 +144,7 @@ def solve_axis(model: MkpModel, axis: MainAxis, approach_mm: float, material: Ma
     if s.secondary == "local":
         lev = _levels_local(axis, delta, s.eps)
     elif s.secondary == "coupled":
-        bas = C.basins_below(axis.f_mm, delta, COUPLED_PROMINENCE_MM, s.eps * delta, s.merge_mm / axis.dy_mm)
+        bas = basins_below(axis.f_mm, delta, COUPLED_PROMINENCE_MM, s.eps * delta, s.merge_mm / axis.dy_mm)
         lev = np.zeros(0) if bas.shape[0] <= 1 else C.coupled_levels(
             axis.y_mm, axis.xd_mm, axis.f_mm, axis.R_mm, delta, s.eps, s.clip, s.correction, model.yaw_axis,
             s.xd_scaled, s.strip_mm, s.min_strips, s.max_strips, s.order, tr[0], tr[1], tr[2], Es, *C.GAUSS, bas)
@@ -337,11 +338,11 @@ def _solve_hot(model: MkpModel, geom: WheelGeometryLike, ad: np.ndarray, delta: 
 
 def _levels_local(axis: MainAxis, delta: float, eps: float, prominence_mm: float = COUPLED_PROMINENCE_MM) -> np.ndarray:
     """Per-point virtual-penetration level of secondary="local" (an extension, not the paper): every basin
-    of the gap below delta (``mkp_core.basins_below``) with minimum f_o gets f_o + eps (delta - f_o), so the
+    of the gap below delta (``basins.basins_below``) with minimum f_o gets f_o + eps (delta - f_o), so the
     primary basin (f_o = 0) keeps the paper's eps*delta; -inf elsewhere (mm)."""
     f = axis.f_mm
     lev = np.full(f.shape, -np.inf)
-    for i0, i1, im in C.basins_below(f, float(delta), float(prominence_mm), -math.inf).tolist():
+    for i0, i1, im in basins_below(f, float(delta), float(prominence_mm), -math.inf).tolist():
         fo = float(f[im])
         lev[i0:i1] = fo + eps * (delta - fo)
     return lev

@@ -18,6 +18,7 @@ from ..geometry.protocol import WheelGeometryLike
 from ..materials import MaterialPair
 from ..results import ContactStatus, PatchResult, WheelContactResult
 from . import mkp_core
+from .basins import runs_below
 
 __all__ = ["ModelOptionError", "RADIUS_H_MM", "RADIUS_RULES", "checked_approach", "assembled_result",
            "unsolvable", "solve_wheel_on_axis", "fill_from_geometry", "mark_flange", "prepared_axis",
@@ -231,7 +232,7 @@ def axis_with_gap_radius(geom: WheelGeometryLike, axis: MainAxis, delta: float, 
     """
     if not math.isfinite(delta) or delta <= 0.0:
         return axis
-    runs = mkp_core.runs_below(axis.f_mm, delta)
+    runs = runs_below(axis.f_mm, delta)
     y, xd, f, Rn = axis.y_mm, axis.xd_mm, axis.f_mm, axis.R_mm
     R = Rn.copy()
     changed = False
