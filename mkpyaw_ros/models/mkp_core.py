@@ -101,15 +101,10 @@ SUB_TABLE_TERMS = 16
 
 def _sub_legendre(nst: int, nterms: int) -> np.ndarray:
     """P_k(t_q), k < nterms, at the nst * SUB_PER_STRIP sub-sample positions of a patch of nst equal strips
-    (the recurrence of ``_legval``)."""
+    (numpy's Legendre Vandermonde matrix, as ``legendre_transform``)."""
     nq = nst * SUB_PER_STRIP
     t = -1.0 + (np.arange(nq) + 0.5) / (0.5 * nq)
-    P = np.empty((nq, nterms))
-    P[:, 0] = 1.0
-    P[:, 1] = t
-    for k in range(2, nterms):
-        P[:, k] = ((2 * k - 1) * t * P[:, k - 1] - (k - 1) * P[:, k - 2]) / k
-    return P
+    return np.ascontiguousarray(np.polynomial.legendre.legvander(t, nterms - 1))
 
 
 _PSUB = _sub_legendre(SUB_TABLE_STRIPS, SUB_TABLE_TERMS)
