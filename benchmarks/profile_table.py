@@ -53,7 +53,7 @@ def main(path: str, n: int) -> None:
         a, b, _ = _window(S["prof"], S["rz"], S["par"], S["work"], S["seg"], S["rmin"], S["lb"], S["done"], 0.0,
                           WINDOW_MARGIN_MM, 2.0)
         fill_range(S["prof"], S["rz"], S["par"], S["work"], S["seg"], S["done"], a, b)
-        wheel_analysis(S["prof"][:, a:b], S["par"], S["work"][:, a:b], S["axis"], S["mins"], S["info"])
+        wheel_analysis(S["prof"], S["par"], S["work"], a, b, S["axis"], S["mins"], S["info"])
 
     fn = {"hot": lambda: hp.encode(HEADER, b"ws0", 1, *P), "hot_step": lambda: hp.step(*P), "direct": direct,
           "geometry": geometry,

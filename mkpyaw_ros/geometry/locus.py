@@ -290,13 +290,15 @@ def wheel_kernel(prof, rz, par, work, axis, mins, info):
 
 
 @njit(cache=True, error_model="numpy", fastmath=FASTMATH)
-def wheel_analysis(prof, par, work, axis, mins, info):
+def wheel_analysis(prof, par, work, a, b, axis, mins, info):
     """``wheel_kernel`` on locus rows already in ``work`` (``locus_points`` / ``locus_range`` values of the
-    same pose on these profile points, e.g. a window's): initial and further contact points and the main
-    axis, without evaluating the locus again.  Arguments as ``wheel_kernel`` (the rail table is not
-    needed)."""
-    dz = work[3]
-    n = prof.shape[1]
+    same pose), on the profile points a <= i < b only (e.g. a window's): initial and further contact points
+    and the main axis, without evaluating the locus again.  Profile indices in ``mins`` / ``info`` count from
+    a.  Arguments otherwise as ``wheel_kernel`` (the rail table is not needed).  The rows are taken as
+    contiguous slices ``prof[r, a:b]`` (not ``prof[:, a:b]``, whose rows numba types as strided): the same
+    numbers, ~20 % less time on a window (issue 12)."""
+    dz = work[3, a:b]
+    n = b - a
     i0 = -1
     best = np.inf
     for i in range(n):
@@ -304,8 +306,8 @@ def wheel_analysis(prof, par, work, axis, mins, info):
             best = dz[i]
             i0 = i
     forced = int(par[8]) if par.size > 8 else -1
-    _analysis(prof[0], prof[1], prof[2], work[0], work[1], work[2], dz, par[2], par[3], par[6], par[7], forced, n,
-              i0, par, axis, mins, info)
+    _analysis(prof[0, a:b], prof[1, a:b], prof[2, a:b], work[0, a:b], work[1, a:b], work[2, a:b], dz, par[2],
+              par[3], par[6], par[7], forced, n, i0, par, axis, mins, info)
 
 
 AXIS_SPAN_MARGIN = 4     # nodes built beyond the span a lower bound allows (the crop's 2, grid rounding)

@@ -117,7 +117,7 @@ def _wheel(prof, rz, par, work, axis, mins, info, crop, crop2, sg, R0, h, s_clim
     for _ in range(4):
         sliced = a > 0 or b < npf
         fill_range(prof, rz, par, work, seg, seg_done, a, b)      # the window's points the scan skipped
-        wheel_analysis(prof[:, a:b], par, work[:, a:b], axis, mins, info)
+        wheel_analysis(prof, par, work, a, b, axis, mins, info)
         m = int(info[13])
         ok = info[0] != 0.0 and m >= 2 and info[15] == 0.0
         if ok:

@@ -66,7 +66,7 @@ def crop_axis(axis, m, delta, sg, crop, edge):
 def solve_plane(crop, n, delta, ct, st_out, sg, xO, yO, zO, mins, nmin, flange_angle, phik, psik, gap3d, tab,
                  cj, ck, cw, w0, wstep, eps, clip, correction, yaw, xd_scaled, strip_mm, min_strips, max_strips,
                  coupled, order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, prominence, merge_mm, res, p0,
-                dy_merge=0.0):
+                dy_merge=0.0, c0=0):
     """The model in ONE contact plane (a region's cropped main axis ``crop[:, :n]``, output order, approach
     ``delta`` mm, origin (xO, yO, zO) kernel frame, angle with cos ``ct``, output sine ``st_out``): R(y)
     (for gap3d rescaled by the table's c R_w, ``mkp_core.gap_radius_scale``'s rule), ``mkp_core`` (and the
@@ -75,11 +75,15 @@ def solve_plane(crop, n, delta, ct, st_out, sg, xO, yO, zO, mins, nmin, flange_a
     number of patches (0: none) or FALLBACK (more than MAX_PATCHES in all).  dy_merge > 0: the axis step (mm)
     the coupled rule's merge span ``merge_mm / dy`` is counted in (that of the uncropped axis the general path
     solves on: two minima exactly ``merge_mm`` apart are merged or not by the last bit of that step), else
-    this axis' own first step."""
-    y = crop[0, :n]
-    xd = crop[1, :n]
-    f = crop[2, :n]
-    Rn = crop[3, :n] / ct
+    this axis' own first step.  c0: the axis starts at column c0 of ``crop`` (its rows taken as contiguous
+    slices, which numba compiles as such; a 2-D slice ``crop[:, c0:]`` would be strided)."""
+    y = crop[0, c0:c0 + n]
+    xd = crop[1, c0:c0 + n]
+    f = crop[2, c0:c0 + n]
+    Rw = crop[3, c0:c0 + n]
+    tw = crop[4, c0:c0 + n]
+    yw = crop[5, c0:c0 + n]
+    Rn = Rw / ct
     R = Rn.copy()
     iw = 1.0 / wstep
     runs = runs_below(f, delta if gap3d else -np.inf)     # "normal": R = R_w / cos(theta_c)
@@ -90,7 +94,7 @@ def solve_plane(crop, n, delta, ct, st_out, sg, xO, yO, zO, mins, nmin, flange_a
         swr = 0.0
         for q in range(idx.shape[0]):
             k = idx[q]
-            c = curvature_at(tab, cj, ck, cw, w0, iw, crop[5, k])
+            c = curvature_at(tab, cj, ck, cw, w0, iw, yw[k])
             wq = delta - f[k]
             if c > 0.0 and wq > 0.0:
                 sw += wq
@@ -134,9 +138,9 @@ def solve_plane(crop, n, delta, ct, st_out, sg, xO, yO, zO, mins, nmin, flange_a
         s = (yq - y0) / dy
         k = min(max(int(s), 0), n - 2)
         w = (yq - y[k]) / (y[k + 1] - y[k])
-        rw = crop[3, k] + w * (crop[3, k + 1] - crop[3, k])
-        g0 = sg * _normal_angle(crop[4, k], phik, psik)
-        g1 = sg * _normal_angle(crop[4, k + 1], phik, psik)
+        rw = Rw[k] + w * (Rw[k + 1] - Rw[k])
+        g0 = sg * _normal_angle(tw[k], phik, psik)
+        g1 = sg * _normal_angle(tw[k + 1], phik, psik)
         ang = g0 + w * (g1 - g0)
         amax = 0.0
         for js in range(int(meta[p, M_S0]), int(meta[p, M_S1])):

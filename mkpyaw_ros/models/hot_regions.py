@@ -259,7 +259,7 @@ def two_regions(prof, par, work, axis, mins, info, crop, crop2, a, b, sliced, re
         par[8] = idx[k]
         par[9] = 0.0 if lower else cut
         par[10] = cut if lower else b - a - 1
-        wheel_analysis(prof[:, a:b], par, work[:, a:b], axis, mins, info)
+        wheel_analysis(prof, par, work, a, b, axis, mins, info)
         m = int(info[13])
         if info[0] == 0.0 or m < 2 or info[15] != 0.0 or info[4] - h < s_climb:
             par[8] = -1.0
@@ -386,7 +386,7 @@ def _one_plane(prof, par, work, axis, mins, info, crop, a, b, sliced, r2, sg, rg
         span = crop_group and not whole
         par[11] = 1.0 if span else 0.0
         par[12] = d
-        wheel_analysis(prof[:, a:b], par, work[:, a:b], axis, mins, info)
+        wheel_analysis(prof, par, work, a, b, axis, mins, info)
         m = int(info[13])
         # O's axis (output order) within [lo, hi]: regions._combined's restriction (+-1e-9) and the solver's
         # limit_columns (closed interval).  A node within LIMIT_TIE_MM of a limit is in or out by the last bits
@@ -444,11 +444,10 @@ def _one_plane(prof, par, work, axis, mins, info, crop, a, b, sliced, r2, sg, rg
     npch = 0
     for var in range(nvar):
         i0, i1 = int(spans[var, 0]), int(spans[var, 1])
-        sub = crop[:, i0:i1]
-        npch = solve_plane(sub, i1 - i0, d, ct_O, st_out, sg, info[5], info[6], info[7], pts, 2, flange_angle, phik,
+        npch = solve_plane(crop, i1 - i0, d, ct_O, st_out, sg, info[5], info[6], info[7], pts, 2, flange_angle, phik,
                            psik, gap3d, tab, cj, ck, cw, w0, wstep, eps, clip, correction, yaw, xd_scaled, strip_mm,
                            min_strips, max_strips, coupled, order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3,
-                           prominence, merge_mm, res, 0, spans[var, 2])
+                           prominence, merge_mm, res, 0, spans[var, 2], i0)
         if npch <= 0:
             return FALLBACK
         if var == 0:
