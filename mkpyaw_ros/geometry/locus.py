@@ -315,6 +315,16 @@ AXIS_LEVEL_SLACK_MM = 1e-7
 
 
 @njit(cache=True, inline="always")
+def _segment_bound(dz, j, lo, hi):
+    """Lower bound of dz (mm) over the axis nodes on the profile segment [j, j+1] of the locus run
+    [lo, hi]: min(dz_j, dz_j+1) - max(d2z, 0) / 16 (``_node_span``)."""
+    jm = j - 1 if j > lo else j
+    jp = j + 2 if j + 2 <= hi else j + 1
+    d2z = (dz[jm] - dz[j] - dz[j + 1] + dz[jp]) if (jm < j and jp > j + 1) else 0.0
+    return min(dz[j], dz[j + 1]) - 0.0625 * max(d2z, 0.0)
+
+
+@njit(cache=True, inline="always")
 def _node_span(dz, yd0, lo, hi, kf, m, dy, yc, dzc, ict, par):
     """Axis nodes [qa, qb] (of the m nodes from kf) that can have f below a level, on a monotone locus:
     par[11] = 1 -> f < par[12] (mm, the region's approach in its plane, dz level dzc + par[12] / cos),
@@ -334,19 +344,20 @@ def _node_span(dz, yd0, lo, hi, kf, m, dy, yc, dzc, ict, par):
     else:
         return 0, m - 1
     lev += AXIS_LEVEL_SLACK_MM + 1e-12 * abs(lev)
+    # the first and the last segment whose bound lies below the level: searched from both ends (only the
+    # segments outside the span are visited, not all of them)
     ja = -1
-    jb = -1
     for j in range(lo, hi):
-        jm = j - 1 if j > lo else j
-        jp = j + 2 if j + 2 <= hi else j + 1
-        d2z = (dz[jm] - dz[j] - dz[j + 1] + dz[jp]) if (jm < j and jp > j + 1) else 0.0
-        bnd = min(dz[j], dz[j + 1]) - 0.0625 * max(d2z, 0.0)
-        if bnd < lev:
-            if ja < 0:
-                ja = j
-            jb = j
+        if _segment_bound(dz, j, lo, hi) < lev:
+            ja = j
+            break
     if ja < 0:
         return m, -1           # no node below the level
+    jb = ja
+    for j in range(hi - 1, ja, -1):
+        if _segment_bound(dz, j, lo, hi) < lev:
+            jb = j
+            break
     qa = 0
     qb = m - 1
     if ja > lo:

@@ -252,6 +252,11 @@ _N_SC = 16     # sc: sg, R0, h, s_climb, flange_angle, P0, dP, nP, F0, dF, nF, w
 #                      then the count of the side's runs on the whole profile (RETRY of the window)
 
 
+#: the model parameters of ``HotPath.mp`` (one float64 array; flags 0 / 1, counts as floats), in this order
+MP_FIELDS = ("eps", "clip", "correction", "yaw", "xd_scaled", "strip_mm", "min_strips", "max_strips", "coupled",
+             "order", "E_star", "prominence", "merge_mm", "gap3d", "one_region", "threshold", "min_prominence")
+
+
 def _part_shapes(n: int, nr: int, ns: int, nb: int) -> tuple:
     return ((3, n), (nr,), (13,), (4, n), (6, n + 2), (n, 9), (17,), (6, n + 2), (ns, 8), (nb,), (ns,), (ns,),
             (_N_SC,), (RES_SIZE,), (6, n + 2))
@@ -259,9 +264,13 @@ def _part_shapes(n: int, nr: int, ns: int, nb: int) -> tuple:
 
 @njit(cache=True)
 def _side(arena, tab, lay, Y, Z, phi, psi, fixed_delta, mp, gl_t, gl_w, leg_T, t8, w8, t5, w5, t3, w3):
-    """``_wheel`` of one side from its state array (``_PARTS``, offsets and sizes in lay)."""
-    (eps, clip, correction, yaw, xd_scaled, strip_mm, min_strips, max_strips, coupled, order, E_star,
-     prominence, merge_mm, gap3d, one_region, threshold, min_prominence) = mp
+    """``_wheel`` of one side from its state array (``_PARTS``, offsets and sizes in lay); mp: the model
+    parameters (``MP_FIELDS``) as one float64 array."""
+    eps, strip_mm, E_star, prominence, merge_mm, threshold, min_prominence = (mp[0], mp[5], mp[10], mp[11], mp[12],
+                                                                              mp[15], mp[16])
+    clip, correction, yaw, xd_scaled = mp[1] != 0.0, mp[2] != 0.0, mp[3] != 0.0, mp[4] != 0.0
+    coupled, gap3d, one_region = mp[8] != 0.0, mp[13] != 0.0, mp[14] != 0.0
+    min_strips, max_strips, order = int(mp[6]), int(mp[7]), int(mp[9])
     n, nr, ns, nb = lay[15], lay[16], lay[17], lay[18]
     o = lay
     prof = arena[o[0]:o[0] + 3 * n].reshape((3, n))
@@ -288,17 +297,18 @@ def _side(arena, tab, lay, Y, Z, phi, psi, fixed_delta, mp, gl_t, gl_w, leg_T, t
 
 
 @njit(cache=True)
-def wheelset_step(L, R, Y, Z, phi, psi, fixed_delta, mp, gl_t, gl_w, leg_T, buf, pos, seq, scratch):
-    """Both wheels (L, R: (state array, table data, layout) of each side, ``_PARTS``) and the CDR tail of
-    WheelsetContact from byte ``pos`` of ``buf`` (header and strings already there).  Returns the message
-    length, or FALLBACK.  mp: the model parameters tuple of ``HotPath``."""
+def wheelset_step(arena_l, tab_l, arena_r, tab_r, lay, Y, Z, phi, psi, fixed_delta, mp, gl_t, gl_w, leg_T, buf, pos,
+                  seq, scratch):
+    """Both wheels (per side its state array and table data, ``_PARTS``; lay[side]: that side's layout) and the
+    CDR tail of WheelsetContact from byte ``pos`` of ``buf`` (header and strings already there).  Returns the
+    message length, or FALLBACK.  mp: the model parameters array of ``HotPath`` (``MP_FIELDS``).  Arrays and
+    scalars only: numba's dispatcher types a tuple argument in Python, an array in C (~1 us per call less)."""
     for side in range(2):
-        S = L if side == 0 else R
-        if _side(S[0], S[1], S[2], Y, Z, phi, psi, fixed_delta, mp, gl_t, gl_w, leg_T, _T8, _W8, _T5, _W5, _T3,
-                 _W3) == FALLBACK:
+        if _side(arena_l if side == 0 else arena_r, tab_l if side == 0 else tab_r, lay[side], Y, Z, phi, psi,
+                 fixed_delta, mp, gl_t, gl_w, leg_T, _T8, _W8, _T5, _W5, _T3, _W3) == FALLBACK:
             return FALLBACK
-    resL = L[0][L[2][13]:L[2][13] + RES_SIZE]
-    resR = R[0][R[2][13]:R[2][13] + RES_SIZE]
+    resL = arena_l[lay[0, 13]:lay[0, 13] + RES_SIZE]
+    resR = arena_r[lay[1, 13]:lay[1, 13] + RES_SIZE]
     pos = _pad(buf, pos, 8)
     pos = _f64(buf, pos, 0.0, scratch)        # computation_time, written by the caller at the end
     v = seq
@@ -377,14 +387,15 @@ class HotPath:
         self.cg = cg = tg.cg
         self.model = model
         self.fixed = float(fixed_approach_mm) if fixed_approach_mm else 0.0
-        self.mp = (st.eps, st.clip, st.correction, mdl.yaw_axis, st.xd_scaled, st.strip_mm, st.min_strips,
-                   st.max_strips, st.coupled, st.order, float(material.E_star_MPa),
-                   mkp_solver.COUPLED_PROMINENCE_MM if st.secondary == "coupled" else 0.0, st.merge_mm,
-                   radius == "gap3d", model in PER_REGION_MODELS, float(cg.contact_threshold_mm),
-                   float(cg.min_prominence_mm))
+        self.mp = np.array((st.eps, st.clip, st.correction, mdl.yaw_axis, st.xd_scaled, st.strip_mm,
+                            st.min_strips, st.max_strips, st.coupled, st.order, float(material.E_star_MPa),
+                            mkp_solver.COUPLED_PROMINENCE_MM if st.secondary == "coupled" else 0.0, st.merge_mm,
+                            radius == "gap3d", model in PER_REGION_MODELS, float(cg.contact_threshold_mm),
+                            float(cg.min_prominence_mm)), np.float64)     # MP_FIELDS
         self.legendre = legendre_transform(st.n_targets)
         self.result = {}
         self._args = []
+        lays = []
         self._part: dict = {}        # side -> {part name: view into that side's state array}
         for side in ("left", "right"):
             tb = cg._tables[side]
@@ -407,10 +418,12 @@ class HotPath:
                              dP, nP, F0, dF, nF, w0, wstep, 1.0 if axis_span else 0.0,
                              float(window_margin_mm), 0.0)
             lay = np.array(list(offs[:-1]) + [n, nr, seg.shape[0], rmin.size], np.int64)
-            self._args.append((arena, d, lay))
+            self._args.append((arena, d))
+            lays.append(lay)
             self.result[side] = part["res"]
             self._part[side] = part
-        self._L, self._R = self._args
+        (self._arena_l, self._tab_l), (self._arena_r, self._tab_r) = self._args
+        self._lay = np.ascontiguousarray(np.stack(lays))
         self._buf = np.zeros(max_message, np.uint8)
         self._scratch = np.zeros(1)
         self._prefix: dict = {}
@@ -428,7 +441,8 @@ class HotPath:
     def step(self, Y: float, Z: float, phi: float, psi: float) -> bool:
         """Both wheels at the pose (mm, rad); results in ``self.result``; False -> use the general path."""
         t, w, T = self.legendre
-        return wheelset_step(self._L, self._R, Y, Z, phi, psi, self.fixed, self.mp, t, w, T, self._buf, 4, 0,
+        return wheelset_step(self._arena_l, self._tab_l, self._arena_r, self._tab_r, self._lay, Y, Z, phi, psi,
+                             self.fixed, self.mp, t, w, T, self._buf, 4, 0,
                              self._scratch) != FALLBACK
 
     def encode(self, header: bytes, wheelset_id: bytes, seq: int, Y: float, Z: float, phi: float, psi: float,
@@ -475,7 +489,8 @@ class HotPath:
         mv[end:end + len(pre)] = pre
         end += len(pre)
         t, w, T = self.legendre
-        m = wheelset_step(self._L, self._R, Y, Z, phi, psi, self.fixed, self.mp, t, w, T, buf, end, seq,
+        m = wheelset_step(self._arena_l, self._tab_l, self._arena_r, self._tab_r, self._lay, Y, Z, phi, psi,
+                          self.fixed, self.mp, t, w, T, buf, end, seq,
                           self._scratch)
         if m != FALLBACK and t0 is not None:
             import time
