@@ -189,16 +189,32 @@ def window_scan(prof, rz, par, work, seg, rmin, lb, done, fixed_delta, margin, l
                 if work[3, i] < best:
                     best = work[3, i]
                     ibest = i
+    # the first and the last evaluated point with dz <= lim, searched from both ends (the points between
+    # them are not visited; the global minimum's point qualifies, so both exist)
     lim = best + reach
     ja = -1
-    jb = -1
     for s in range(ns):
         if done[s]:
             for i in range(int(seg[s, 0]), int(seg[s, 1])):
                 if work[3, i] <= lim:
-                    if ja < 0:
-                        ja = i
+                    ja = i
+                    break
+            if ja >= 0:
+                break
+    jb = ja
+    for s in range(ns - 1, -1, -1):
+        if done[s]:
+            found = False
+            for i in range(int(seg[s, 1]) - 1, int(seg[s, 0]) - 1, -1):
+                if i <= ja:
+                    found = True
+                    break
+                if work[3, i] <= lim:
                     jb = i
+                    found = True
+                    break
+            if found:
+                break
     return ja, jb, best, reach
 
 

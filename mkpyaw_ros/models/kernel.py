@@ -191,7 +191,7 @@ def _far(A: float, c: float, u1: float, u2: float, x: np.ndarray, wc: np.ndarray
     return s * A * A
 
 
-@njit(cache=True, fastmath=True, error_model="numpy")
+@njit(cache=True, fastmath=True, error_model="numpy", inline="always")
 def _far_rule(A: float, c: float, u1: float, u2: float, d: float) -> float:
     """``_far`` with the node count of FAR_RULES for a target d >= 1 strip half-lengths away from the strip
     (d: the eta distance, or |c|/A - 1 for a target beyond the strip's ends in xi; ``strip_integral`` takes
