@@ -257,9 +257,12 @@ MP_FIELDS = ("eps", "clip", "correction", "yaw", "xd_scaled", "strip_mm", "min_s
              "order", "E_star", "prominence", "merge_mm", "gap3d", "one_region", "threshold", "min_prominence")
 
 
+_CROP_ROWS = 7   # a cropped axis: y, x_d, f, R_w, t, y_w (``crop_axis``) and R(y) (``solve_plane``'s)
+
+
 def _part_shapes(n: int, nr: int, ns: int, nb: int) -> tuple:
-    return ((3, n), (nr,), (13,), (4, n), (6, n + 2), (n, 9), (17,), (6, n + 2), (ns, 8), (nb,), (ns,), (ns,),
-            (_N_SC,), (RES_SIZE,), (6, n + 2))
+    return ((3, n), (nr,), (13,), (4, n), (6, n + 2), (n, 9), (17,), (_CROP_ROWS, n + 2), (ns, 8), (nb,), (ns,),
+            (ns,), (_N_SC,), (RES_SIZE,), (_CROP_ROWS, n + 2))
 
 
 @njit(cache=True)
@@ -277,8 +280,8 @@ def _side(arena, tab, lay, Y, Z, phi, psi, fixed_delta, mp, gl_t, gl_w, leg_T, t
     work = arena[o[3]:o[3] + 4 * n].reshape((4, n))
     axis = arena[o[4]:o[4] + 6 * (n + 2)].reshape((6, n + 2))
     mins = arena[o[5]:o[5] + 9 * n].reshape((n, 9))
-    crop = arena[o[7]:o[7] + 6 * (n + 2)].reshape((6, n + 2))
-    crop2 = arena[o[14]:o[14] + 6 * (n + 2)].reshape((6, n + 2))
+    crop = arena[o[7]:o[7] + _CROP_ROWS * (n + 2)].reshape((_CROP_ROWS, n + 2))
+    crop2 = arena[o[14]:o[14] + _CROP_ROWS * (n + 2)].reshape((_CROP_ROWS, n + 2))
     seg = arena[o[8]:o[8] + 8 * ns].reshape((ns, 8))
     sc = arena[o[12]:o[12] + _N_SC]
     r = RETRY

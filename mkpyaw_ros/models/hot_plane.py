@@ -75,16 +75,17 @@ def solve_plane(crop, n, delta, ct, st_out, sg, xO, yO, zO, mins, nmin, flange_a
     number of patches (0: none) or FALLBACK (more than MAX_PATCHES in all).  dy_merge > 0: the axis step (mm)
     the coupled rule's merge span ``merge_mm / dy`` is counted in (that of the uncropped axis the general path
     solves on: two minima exactly ``merge_mm`` apart are merged or not by the last bit of that step), else
-    this axis' own first step.  c0: the axis starts at column c0 of ``crop`` (its rows taken as contiguous
-    slices, which numba compiles as such; a 2-D slice ``crop[:, c0:]`` would be strided)."""
+    this axis' own first step.  R(y) is written into crop row 6.  c0: the axis starts at column c0 of ``crop``
+    (its rows taken as contiguous slices, which numba compiles as such; ``crop[:, c0:]`` would be strided)."""
     y = crop[0, c0:c0 + n]
     xd = crop[1, c0:c0 + n]
     f = crop[2, c0:c0 + n]
     Rw = crop[3, c0:c0 + n]
     tw = crop[4, c0:c0 + n]
     yw = crop[5, c0:c0 + n]
-    Rn = Rw / ct
-    R = Rn.copy()
+    R = crop[6, c0:c0 + n]     # R(y) of Eq. (24): R_w / cos(theta_c), rescaled on the runs below (no allocation)
+    for i in range(n):
+        R[i] = Rw[i] / ct
     iw = 1.0 / wstep
     runs = runs_below(f, delta if gap3d else -np.inf)     # "normal": R = R_w / cos(theta_c)
     for jr in range(runs.shape[0]):
@@ -102,7 +103,7 @@ def solve_plane(crop, n, delta, ct, st_out, sg, xO, yO, zO, mins, nmin, flange_a
         if sw > 0.0 and swr > 0.0:
             rho = swr / sw
             for i in range(i0, i1 + 1):
-                R[i] = Rn[i] / rho
+                R[i] = R[i] / rho
     lev = np.zeros(0)
     if prominence > 0.0:
         bas = basins_below(f, delta, prominence, eps * delta, merge_mm / (dy_merge if dy_merge > 0.0 else y[1] - y[0]))
