@@ -16,12 +16,15 @@ time goes, by function, to pick the next lever.
 """
 from __future__ import annotations
 
+import math
 import os
 import sys
 import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from timing import profile_pose  # noqa: E402
 
 
 def write_perf_map(prefix: str = "mkpyaw_ros") -> int:
@@ -54,13 +57,8 @@ def write_perf_map(prefix: str = "mkpyaw_ros") -> int:
 
 
 def main(Y: float, psi: float, dz: float, seconds: float) -> None:
-    from mkpyaw_ros.geometry.contact_geometry import ContactGeometry
-    from mkpyaw_ros.geometry.table import TabulatedGeometry, cached_table
-    from mkpyaw_ros.geometry.track import TrackSetup, parse_cant
-    from mkpyaw_ros.models.hot_path import HotPath
-
-    cg = ContactGeometry("S1002", "S1002", "60E1", "60E1", TrackSetup(cant_rad=parse_cant("1:40")))
-    hp = HotPath(TabulatedGeometry(cg, cached_table(cg)[0]))
+    case = profile_pose()           # the profiling set-up of profile_table.py (its geometry and hot path)
+    cg, hp = case["cg"], case["hp"]
     rc = cg.rigid_contact(Y, psi)
     P = (Y, rc.vertical_mm + dz, rc.roll_rad, psi)
     for _ in range(1000):
@@ -74,6 +72,10 @@ def main(Y: float, psi: float, dz: float, seconds: float) -> None:
 
 
 if __name__ == "__main__":
-    if len(sys.argv) != 5:
+    try:
+        args = [float(a) for a in sys.argv[1:]]
+    except ValueError as exc:
+        sys.exit(f"perf_map.py: {exc} (arguments: Y_mm psi_rad dz_mm seconds)")
+    if len(args) != 4 or not all(map(math.isfinite, args)):
         sys.exit(__doc__)
-    main(*(float(a) for a in sys.argv[1:5]))
+    main(*args)

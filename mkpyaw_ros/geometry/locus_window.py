@@ -143,6 +143,21 @@ def segment_bounds(seg, Y, Zc, phi, psi, r0, rstep, nr, rmin, out):
         out[s] = zr - zhi - BOUND_SLACK_MM
 
 
+@njit(cache=True, inline="always")
+def _end_point(seg, done, dz, lim, last):
+    """The first (``last`` False) or the last profile index of the evaluated segments with dz <= lim (-1: none)."""
+    ns = seg.shape[0]
+    for q in range(ns):
+        s = ns - 1 - q if last else q
+        if done[s]:
+            a, b = int(seg[s, 0]), int(seg[s, 1])
+            for r in range(b - a):
+                i = b - 1 - r if last else a + r
+                if dz[i] <= lim:
+                    return i
+    return -1
+
+
 @njit(cache=True)
 def window_scan(prof, rz, par, work, seg, rmin, lb, done, fixed_delta, margin, level=0.0, deep=0.0):
     """min dz over all profile points and the range of points with dz <= min + reach (mm), evaluating the
@@ -189,33 +204,10 @@ def window_scan(prof, rz, par, work, seg, rmin, lb, done, fixed_delta, margin, l
                 if work[3, i] < best:
                     best = work[3, i]
                     ibest = i
-    # the first and the last evaluated point with dz <= lim, searched from both ends (the points between
+    # the first and the last evaluated point with dz <= lim, each searched from its end (the points between
     # them are not visited; the global minimum's point qualifies, so both exist)
     lim = best + reach
-    ja = -1
-    for s in range(ns):
-        if done[s]:
-            for i in range(int(seg[s, 0]), int(seg[s, 1])):
-                if work[3, i] <= lim:
-                    ja = i
-                    break
-            if ja >= 0:
-                break
-    jb = ja
-    for s in range(ns - 1, -1, -1):
-        if done[s]:
-            found = False
-            for i in range(int(seg[s, 1]) - 1, int(seg[s, 0]) - 1, -1):
-                if i <= ja:
-                    found = True
-                    break
-                if work[3, i] <= lim:
-                    jb = i
-                    found = True
-                    break
-            if found:
-                break
-    return ja, jb, best, reach
+    return _end_point(seg, done, work[3], lim, False), _end_point(seg, done, work[3], lim, True), best, reach
 
 
 @njit(cache=True)

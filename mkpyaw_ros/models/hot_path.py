@@ -390,15 +390,16 @@ class HotPath:
         self.cg = cg = tg.cg
         self.model = model
         self.fixed = float(fixed_approach_mm) if fixed_approach_mm else 0.0
-        self.mp = np.array((st.eps, st.clip, st.correction, mdl.yaw_axis, st.xd_scaled, st.strip_mm,
-                            st.min_strips, st.max_strips, st.coupled, st.order, float(material.E_star_MPa),
-                            mkp_solver.COUPLED_PROMINENCE_MM if st.secondary == "coupled" else 0.0, st.merge_mm,
-                            radius == "gap3d", model in PER_REGION_MODELS, float(cg.contact_threshold_mm),
-                            float(cg.min_prominence_mm)), np.float64)     # MP_FIELDS
+        mp = dict(eps=st.eps, clip=st.clip, correction=st.correction, yaw=mdl.yaw_axis, xd_scaled=st.xd_scaled,
+                  strip_mm=st.strip_mm, min_strips=st.min_strips, max_strips=st.max_strips, coupled=st.coupled,
+                  order=st.order, E_star=float(material.E_star_MPa),
+                  prominence=mkp_solver.COUPLED_PROMINENCE_MM if st.secondary == "coupled" else 0.0,
+                  merge_mm=st.merge_mm, gap3d=radius == "gap3d", one_region=model in PER_REGION_MODELS,
+                  threshold=float(cg.contact_threshold_mm), min_prominence=float(cg.min_prominence_mm))
+        self.mp = np.array([mp[k] for k in MP_FIELDS], np.float64)
         self.legendre = legendre_transform(st.n_targets)
         self.result = {}
-        self._args = []
-        lays = []
+        arenas, tabs, lays = [], [], []
         self._part: dict = {}        # side -> {part name: view into that side's state array}
         for side in ("left", "right"):
             tb = cg._tables[side]
@@ -421,12 +422,14 @@ class HotPath:
                              dP, nP, F0, dF, nF, w0, wstep, 1.0 if axis_span else 0.0,
                              float(window_margin_mm), 0.0)
             lay = np.array(list(offs[:-1]) + [n, nr, seg.shape[0], rmin.size], np.int64)
-            self._args.append((arena, d))
+            arenas.append(arena)
+            tabs.append(d)
             lays.append(lay)
             self.result[side] = part["res"]
             self._part[side] = part
-        (self._arena_l, self._tab_l), (self._arena_r, self._tab_r) = self._args
-        self._lay = np.ascontiguousarray(np.stack(lays))
+        self._arena_l, self._arena_r = arenas
+        self._tab_l, self._tab_r = tabs
+        self._lay = np.stack(lays)
         self._buf = np.zeros(max_message, np.uint8)
         self._scratch = np.zeros(1)
         self._prefix: dict = {}
