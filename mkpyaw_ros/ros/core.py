@@ -42,6 +42,18 @@ _FREE_SECTIONS = ("track.", "wheelset.", "discretisation.")
 SETUP_ERRORS = (MkpyawError, ValueError, OSError)
 
 
+def _quantiles(window: deque[float]) -> tuple[float, float]:
+    """(median, p99) of a statistics window (s): the values at ranks int(0.5 n) and min(n - 1, int(0.99 n))
+    of the sorted window, NaN when empty.  ``np.partition`` instead of ``sorted``: the diagnostics timer
+    runs in the callback thread, and sorting eight windows of 2000 floats took ~1 ms of it per report."""
+    n = len(window)
+    if not n:
+        return math.nan, math.nan
+    k = (min(n - 1, int(0.5 * n)), min(n - 1, int(0.99 * n)))
+    a = np.partition(np.fromiter(window, np.float64, n), k)
+    return float(a[k[0]]), float(a[k[1]])
+
+
 def qos_from_config(cfg: C.NodeConfig) -> QoSProfile:
     """The QoS of every input and output topic (``qos.*`` parameters; ``qos_overrides.*`` apply on top)."""
     q = cfg.raw["qos"]
@@ -495,8 +507,9 @@ class ContactCore(VehicleStep):
             st.latency_s.append((now_ns - stamp_ns) * 1e-9)
         counts = st.status_counts
         for w in wheels:
-            counts[_STATUS_NAMES[w.status]] += 1
-            if w.status in _BAD:
+            s = w.status
+            counts[_STATUS_NAMES[s]] += 1
+            if s in _BAD:
                 st.period_bad += 1
                 st.last_message = w.message
 
@@ -526,7 +539,7 @@ class ContactCore(VehicleStep):
 
     def _wheelset_status(self, wid: str, st: WheelsetState, dt: float) -> DiagnosticStatus:
         ds = DiagnosticStatus(name=f"{self.get_name()}: wheelset {wid}", hardware_id=wid)  # type: ignore[attr-defined]
-        comp, lat = sorted(st.comp_s), sorted(st.latency_s)
+        (c50, c99), (l50, l99) = _quantiles(st.comp_s), _quantiles(st.latency_s)
         if st.internal_errors:
             ds.level = DiagnosticStatus.ERROR
             ds.message = f"{st.internal_errors} internal error(s) (a bug; see the node log)"
@@ -538,9 +551,6 @@ class ContactCore(VehicleStep):
         else:
             ds.level, ds.message = DiagnosticStatus.OK, "ok" if st.period_count else "no input poses"
 
-        def q(a: list[float], f: float) -> float:
-            return a[min(len(a) - 1, int(f * len(a)))] if a else float("nan")
-
         values: dict[str, Any] = {
             "received": st.received, "answered": st.answered,
             "dropped": st.dropped if self._message_info else "n/a (events executor; --executor single counts it)",
@@ -549,9 +559,9 @@ class ContactCore(VehicleStep):
             "geometry": "table" if self.fast is not None else "direct",
             "table_path_poses": st.table_poses, "general_path_poses": st.general_poses,
             "rate_hz": st.period_count / dt, "poses_total": st.answered,
-            "computation_median_ms": 1e3 * q(comp, 0.5), "computation_p99_ms": 1e3 * q(comp, 0.99),
-            "latency_stamp_to_publish_median_ms": 1e3 * q(lat, 0.5),
-            "latency_stamp_to_publish_p99_ms": 1e3 * q(lat, 0.99),
+            "computation_median_ms": 1e3 * c50, "computation_p99_ms": 1e3 * c99,
+            "latency_stamp_to_publish_median_ms": 1e3 * l50,
+            "latency_stamp_to_publish_p99_ms": 1e3 * l99,
             "model": self.cfg.model, "mode": self.cfg.mode}
         values.update({f"status_{k.lower()}": v for k, v in st.status_counts.items()})
         ds.values = [KeyValue(key=k, value=(f"{v:.6g}" if isinstance(v, float) else str(v))) for k, v in values.items()]
