@@ -22,7 +22,7 @@ from mkpyaw_ros.geometry.table import (ContactTable, TabulatedGeometry, TableErr
                                        table_key)
 from mkpyaw_ros.geometry.track import TrackSetup, WheelsetPose, WheelsetSetup, parse_cant
 from mkpyaw_ros.materials import Material, MaterialPair
-from mkpyaw_ros.models.hot_path import (N_PATCH, N_WHEEL, PER_REGION_MODELS, W_N, W_NP, W_PMAX, W_STATUS,
+from mkpyaw_ros.models.hot_path import (N_PATCH, N_WHEEL, PER_REGION_MODELS, W_APPROACH, W_N, W_NP, W_PMAX, W_STATUS,
                                         HotPath)
 from mkpyaw_ros.results import ContactStatus
 from mkpyaw_ros.session import cdr
@@ -227,6 +227,22 @@ def test_penetration_mode_and_yaw_between_nodes(s1002, model):
         for side in ("left", "right"):
             r = solve_wheel(cg.wheel(pose, side), model)
             assert hp.result[side][W_N] == pytest.approx(r.normal_force_N, rel=1e-4), (Y, psi, side)
+
+
+def test_approach_limit_is_not_served(s1002):
+    """``max_approach_mm``: a pose where a wheel's approach reaches it is not served (the general path
+    answers OUT_OF_RANGE); below it the results are those without a limit, to the bit."""
+    cg, tg, _ = s1002
+    free, lim = HotPath(tg, MODEL), HotPath(tg, MODEL, max_approach_mm=0.1)
+    rc = cg.rigid_contact(2.3, 0.0237)
+    below = (2.3, rc.vertical_mm + 0.06, rc.roll_rad, 0.0237)
+    assert free.step(*below) and lim.step(*below)
+    for side in ("left", "right"):
+        assert np.array_equal(free.result[side], lim.result[side])
+    beyond = (2.3, rc.vertical_mm + 0.15, rc.roll_rad, 0.0237)
+    assert free.step(*beyond) and max(free.result[s][W_APPROACH] for s in ("left", "right")) * 1e3 >= 0.1
+    assert not lim.step(*beyond)
+    assert lim.encode(HEADER, b"ws", 1, *beyond) is None
 
 
 @pytest.mark.parametrize("wheel", ["S1002", "measured_wheel_Car7216"])
@@ -615,7 +631,8 @@ def test_bad_input_gives_a_status_not_a_crash(s1002):
         assert isinstance(ei.value, MkpyawError) and isinstance(ei.value, ValueError)
     for model, opts in (("kp", {}), ("mkp-yaw", {"radius": "rolling"}), (MODEL, {"secondary": "local"}),
                         (MODEL, {"epsilon": 1.5}), (MODEL, {"no_such_option": 1}),
-                        (MODEL, {"window_margin_mm": -0.1}), (MODEL, {"window_margin_mm": math.nan})):
+                        (MODEL, {"window_margin_mm": -0.1}), (MODEL, {"window_margin_mm": math.nan}),
+                        (MODEL, {"max_approach_mm": 0.0}), (MODEL, {"max_approach_mm": math.nan})):
         with pytest.raises(ValueError):
             HotPath(tg, model, **opts)
 

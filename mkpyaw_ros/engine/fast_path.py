@@ -18,7 +18,7 @@ import os
 from typing import Any, Optional
 
 from ..models.hot_path import MESSAGES, N_PATCH, N_WHEEL, W_APPROACH, W_MSG, W_N, W_NP, W_PMAX, W_STATUS
-from .convert import MM_PER_M, PatchSI, PaperPose, wheel_wrench
+from .convert import PatchSI, PaperPose, wheel_wrench
 
 #: models the hot path runs (``models.hot_path.HotPath``)
 TABLE_MODELS = ("mkp-yaw-3d", "mkp-yaw", "mkp")
@@ -62,34 +62,34 @@ def cache_dir(cfg: Any) -> Optional[str]:
 class TableWheel:
     """One wheel of the last served pose, read from ``HotPath.result`` (reused, not reallocated): the
     fields of ``convert.WheelSI`` the node reads per pose (``side``, ``status``, ``message``, ``force_N``,
-    ``torque_Nm``).  The wrench (``convert.wheel_wrench``) is computed when it is first read after
+    ``torque_Nm``).  The message, and the wrench (``convert.wheel_wrench``), are read when first asked for after
     ``update`` (the wrench outputs: not at all with ``publish.wrench`` off); ``patches`` (``PatchSI``)
     are built on demand (markers only)."""
 
-    __slots__ = ("side", "status", "message", "_res", "_wrench", "_n")
+    __slots__ = ("side", "status", "_res", "_wrench")
 
     def __init__(self, side: str, res: Any) -> None:
         self.side = side
         self._res = res
         self.status = 0
-        self.message = ""
         self._wrench: Optional[tuple[tuple[float, float, float], tuple[float, float, float]]] = None
-        self._n = 0                   # the patch slots of the pose (W_NP x N_PATCH values)
 
     def update(self) -> None:
-        """Read status, message and patch count of ``_res`` (one ``tolist`` of the wheel slots); forget the
-        wrench."""
-        h = self._res[:N_WHEEL].tolist()
-        self.status = int(h[W_STATUS])
-        self.message = _MESSAGES[int(h[W_MSG])]
-        self._n = int(h[W_NP]) * N_PATCH
+        """Read the status of ``_res`` (the one field the node reads of every wheel); forget the wrench.
+        The message and the patches are read from ``_res`` when asked for."""
+        self.status = int(self._res.item(W_STATUS))
         self._wrench = None
+
+    @property
+    def message(self) -> str:
+        """The wheel's status message (``models.hot_path.MESSAGES``)."""
+        return _MESSAGES[int(self._res.item(W_MSG))]
 
     def _wrench_of(self) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
         """(force N, torque N m) of the patches (``convert.wheel_wrench``, as the general path), cached."""
         w = self._wrench
         if w is None:
-            n = self._n
+            n = int(self._res.item(W_NP)) * N_PATCH
             v = self._res[N_WHEEL:N_WHEEL + n].tolist()
             w = self._wrench = wheel_wrench([((v[b], v[b + 1], v[b + 2]), (v[b + 10], v[b + 11], v[b + 12]))
                                              for b in range(0, n, N_PATCH)])
@@ -157,11 +157,10 @@ class FastPath:
             table, self.how = cached_table(engine.geometry, cache_dir=cache_dir)
         self.table = table
         fixed = cfg.fixed_approach_mm if cfg.mode == "fixed_approach" else None
+        limit_mm = cfg.max_approach_mm * (1.0 - _LIMIT_MARGIN) if cfg.mode == "penetration" else _NO_LIMIT
         self.hp = HotPath(TabulatedGeometry(engine.geometry, table), cfg.model, engine.material, fixed, cfg.mode,
-                          **model_options(cfg.model, cfg.model_options))
-        self._limit_mm = cfg.max_approach_mm * (1.0 - _LIMIT_MARGIN) if cfg.mode == "penetration" else _NO_LIMIT
-        self._res = (self.hp.result["left"], self.hp.result["right"])
-        self.wheels = (TableWheel("left", self._res[0]), TableWheel("right", self._res[1]))
+                          max_approach_mm=limit_mm, **model_options(cfg.model, cfg.model_options))
+        self.wheels = (TableWheel("left", self.hp.result["left"]), TableWheel("right", self.hp.result["right"]))
 
     @classmethod
     def for_engine(cls, engine: Any, cache_dir: Optional[str] = None,
@@ -195,8 +194,10 @@ class FastPath:
             ``limits.approach``.  After bytes, ``wheels`` hold the pose's two wheels.
         """
         out = self.hp.encode(header, wheelset_id, seq, p.lateral_mm, p.vertical_mm, p.roll_rad, p.yaw_rad, t0)
-        if out is None or not self._served():
+        if out is None:
             return None
+        self.wheels[0].update()
+        self.wheels[1].update()
         return out
 
     def encode_into(self, buf: Any, pos: int, header: bytes, wheelset_id: bytes, seq: int, p: PaperPose,
@@ -219,18 +220,8 @@ class FastPath:
         """
         end = self.hp.encode_into(buf, pos, header, wheelset_id, seq, p.lateral_mm, p.vertical_mm, p.roll_rad,
                                   p.yaw_rad, t0)
-        if end < 0 or not self._served():
+        if end < 0:
             return None
-        return end
-
-    def _served(self) -> bool:
-        """After a hot-path step: False when (mode penetration) a wheel's approach reaches the limit (the
-        general path answers); else update ``wheels`` and True."""
-        lim = self._limit_mm
-        if lim != _NO_LIMIT:     # mode penetration
-            L, R = self._res
-            if L[W_APPROACH] * MM_PER_M >= lim or R[W_APPROACH] * MM_PER_M >= lim:
-                return False
         self.wheels[0].update()
         self.wheels[1].update()
-        return True
+        return end

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import math
 import struct
+from time import perf_counter
 from typing import Any, Optional
 
 import numpy as np
@@ -254,7 +255,10 @@ _N_SC = 16     # sc: sg, R0, h, s_climb, flange_angle, P0, dP, nP, F0, dF, nF, w
 
 #: the model parameters of ``HotPath.mp`` (one float64 array; flags 0 / 1, counts as floats), in this order
 MP_FIELDS = ("eps", "clip", "correction", "yaw", "xd_scaled", "strip_mm", "min_strips", "max_strips", "coupled",
-             "order", "E_star", "prominence", "merge_mm", "gap3d", "one_region", "threshold", "min_prominence")
+             "order", "E_star", "prominence", "merge_mm", "gap3d", "one_region", "threshold", "min_prominence",
+             "max_approach")
+_MP_MAX_APPROACH = MP_FIELDS.index("max_approach")
+_pack_f64 = struct.Struct("<d").pack_into
 
 
 _CROP_ROWS = 7   # a cropped axis: y, x_d, f, R_w, t, y_w (``crop_axis``) and R(y) (``solve_plane``'s)
@@ -304,14 +308,18 @@ def wheelset_step(arena_l, tab_l, arena_r, tab_r, lay, Y, Z, phi, psi, fixed_del
                   seq, scratch):
     """Both wheels (per side its state array and table data, ``_PARTS``; lay[side]: that side's layout) and the
     CDR tail of WheelsetContact from byte ``pos`` of ``buf`` (header and strings already there).  Returns the
-    message length, or FALLBACK.  mp: the model parameters array of ``HotPath`` (``MP_FIELDS``).  Arrays and
-    scalars only: numba's dispatcher types a tuple argument in Python, an array in C (~1 us per call less)."""
+    message length, or FALLBACK (also when a wheel's approach reaches mp's ``max_approach``, mm).  mp: the model
+    parameters array of ``HotPath`` (``MP_FIELDS``).  Arrays and scalars only: numba's dispatcher types a tuple
+    argument in Python, an array in C (~1 us per call less)."""
     for side in range(2):
         if _side(arena_l if side == 0 else arena_r, tab_l if side == 0 else tab_r, lay[side], Y, Z, phi, psi,
                  fixed_delta, mp, gl_t, gl_w, leg_T, _T8, _W8, _T5, _W5, _T3, _W3) == FALLBACK:
             return FALLBACK
     resL = arena_l[lay[0, 13]:lay[0, 13] + RES_SIZE]
     resR = arena_r[lay[1, 13]:lay[1, 13] + RES_SIZE]
+    lim = mp[_MP_MAX_APPROACH]        # mm; a wheel's approach (m) at or beyond it: not served
+    if resL[W_APPROACH] * 1000.0 >= lim or resR[W_APPROACH] * 1000.0 >= lim:
+        return FALLBACK
     pos = _pad(buf, pos, 8)
     pos = _f64(buf, pos, 0.0, scratch)        # computation_time, written by the caller at the end
     v = seq
@@ -358,6 +366,10 @@ class HotPath:
     window_margin_mm : float
         The window's margin (mm, ``_window``); a larger one changes no result (``WINDOW_MARGIN_MM``,
         test_table.test_window_margin_changes_nothing), only the cost.
+    max_approach_mm : float
+        A pose where a wheel's approach is at or beyond this (mm) is not served (``step`` False, ``encode``
+        None): the node's ``limits.approach`` in mode penetration, so that the general path answers it with
+        its OUT_OF_RANGE message (``engine.fast_path``).  Default: no limit.
     **options
         Options of ``mkp_solver.solve_axis`` / ``solve_wheel`` (checked there: ``ModelOptionError``);
         ``secondary="local"`` and ``radius="rolling"`` are not on the hot path (ValueError).
@@ -365,7 +377,8 @@ class HotPath:
 
     def __init__(self, tg: Any, model: str = "mkp-yaw-3d", material: Any = None,
                  fixed_approach_mm: Optional[float] = None, mode: str = "penetration", max_message: int = 4096,
-                 axis_span: bool = True, window_margin_mm: float = WINDOW_MARGIN_MM, **options: Any) -> None:
+                 axis_span: bool = True, window_margin_mm: float = WINDOW_MARGIN_MM,
+                 max_approach_mm: float = math.inf, **options: Any) -> None:
         from ..geometry import table as _table
         from ..materials import STEEL
         from . import mkp, mkp_solver, mkp_yaw, mkp_yaw_3d
@@ -385,6 +398,8 @@ class HotPath:
             raise ValueError(f"hot path: secondary must be 'paper' or 'coupled', got {st.secondary!r}")
         if not (math.isfinite(window_margin_mm) and window_margin_mm >= 0.0):
             raise ValueError(f"hot path: window_margin_mm must be finite and >= 0 mm, got {window_margin_mm!r}")
+        if not max_approach_mm > 0.0:      # NaN too
+            raise ValueError(f"hot path: max_approach_mm must be > 0 mm (inf: no limit), got {max_approach_mm!r}")
         material = material or STEEL
         self.tg = tg
         self.cg = cg = tg.cg
@@ -395,7 +410,8 @@ class HotPath:
                   order=st.order, E_star=float(material.E_star_MPa),
                   prominence=mkp_solver.COUPLED_PROMINENCE_MM if st.secondary == "coupled" else 0.0,
                   merge_mm=st.merge_mm, gap3d=radius == "gap3d", one_region=model in PER_REGION_MODELS,
-                  threshold=float(cg.contact_threshold_mm), min_prominence=float(cg.min_prominence_mm))
+                  threshold=float(cg.contact_threshold_mm), min_prominence=float(cg.min_prominence_mm),
+                  max_approach=float(max_approach_mm))
         self.mp = np.array([mp[k] for k in MP_FIELDS], np.float64)
         self.legendre = legendre_transform(st.n_targets)
         self.result = {}
@@ -499,10 +515,7 @@ class HotPath:
                           self.fixed, self.mp, t, w, T, buf, end, seq,
                           self._scratch)
         if m != FALLBACK and t0 is not None:
-            import time
-
-            struct.pack_into("<d", buf, end + ((4 - end) % 8),  # type: ignore[arg-type]  # a uint8 array is a buffer
-                             time.perf_counter() - t0)
+            _pack_f64(buf, end + ((4 - end) % 8), perf_counter() - t0)  # type: ignore[arg-type]  # a uint8 array
         return int(m)
 
 

@@ -96,14 +96,12 @@ class VehicleStep:
             self.get_logger().error(f"vehicle: {problem}: every wheelset answered INVALID_INPUT",  # type: ignore[attr-defined]
                                     throttle_duration_sec=5.0)
         body = header[4:]
-        head, at = cdr.vehicle_contact_head(header, vs.sequence, len(ids))
-        need = len(head) + len(ids) * (len(body) + 4 + MAX_ELEMENT)
+        need = cdr.vehicle_contact_head_size(header) + len(ids) * (len(body) + 4 + MAX_ELEMENT)
         if self._vbuf.size < need:
             self._vbuf = np.zeros(max(need, 2 * self._vbuf.size), np.uint8)
         buf = self._vbuf
         mv = memoryview(buf)  # type: ignore[arg-type]  # a uint8 array is a buffer
-        pos = len(head)
-        mv[:pos] = head
+        pos, at = cdr.vehicle_contact_head_into(mv, header, vs.sequence, len(ids))
         for k, (wid, st) in enumerate(zip(ids, states)):
             tw = time.perf_counter() if k else t0
             st.received += 1

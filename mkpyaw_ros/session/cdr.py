@@ -96,6 +96,7 @@ def decode_pose_stamped(data: bytes) -> tuple[int, int, int, tuple[float, ...]]:
 
 #: at most this many poses in a PoseArray (a larger count is a malformed message, not an allocation)
 MAX_POSES = 4096
+_POSES: dict[int, struct.Struct] = {}     # the unpacker of n poses, by n (at most MAX_POSES entries)
 
 
 def decode_pose_array(data: bytes) -> tuple[int, int, int, list[tuple[float, ...]]]:
@@ -130,7 +131,10 @@ def decode_pose_array(data: bytes) -> tuple[int, int, int, list[tuple[float, ...
     off = at + ((4 - at) % 8)
     if off + 56 * n > len(data):
         raise CdrError(f"PoseArray too short for its {n} poses")
-    v = struct.unpack_from(f"<{7 * n}d", data, off)
+    fmt = _POSES.get(n)
+    if fmt is None:
+        fmt = _POSES[n] = struct.Struct(f"<{7 * n}d")
+    v = fmt.unpack_from(data, off)
     return end, sec, nsec, [v[k:k + 7] for k in range(0, 7 * n, 7)]
 
 
@@ -334,12 +338,34 @@ def vehicle_contact_head(header: bytes, sequence: int, count: int) -> tuple[byte
         The bytes and the position of computation_time in them (written at the end with
         ``set_computation_time``).
     """
-    buf = bytearray(header)
-    _pad(buf, 8)
-    at = len(buf)
-    buf += _D2Q.pack(0.0, sequence)
-    buf += _U32.pack(count)      # a uint64 ends 8-aligned: the count needs no padding
-    return bytes(buf), at
+    buf = bytearray(vehicle_contact_head_size(header))
+    vehicle_contact_head_into(buf, header, sequence, count)
+    return bytes(buf), vehicle_contact_head_size(header) - 20
+
+
+def vehicle_contact_head_size(header: bytes) -> int:
+    """Bytes of ``vehicle_contact_head(header, ...)``: the header, padding to 8, computation_time,
+    sequence and the element count."""
+    n = len(header)
+    return n + (4 - n) % 8 + 20
+
+
+def vehicle_contact_head_into(buf: Any, header: bytes, sequence: int, count: int) -> tuple[int, int]:
+    """``vehicle_contact_head`` written into ``buf`` from byte 0 (a writable buffer of at least
+    ``vehicle_contact_head_size(header)`` bytes): no bytes object per message.
+
+    Returns
+    -------
+    (int, int)
+        Where the first wheelset starts, and the position of computation_time.
+    """
+    n = len(header)
+    at = n + (4 - n) % 8
+    buf[:n] = header
+    buf[n:at] = _ZEROS[:at - n]
+    _D2Q.pack_into(buf, at, 0.0, sequence)
+    _U32.pack_into(buf, at + 16, count)      # a uint64 ends 8-aligned: the count needs no padding
+    return at + 20, at
 
 
 def set_computation_time(buf: Any, at: int, t0: float) -> None:
