@@ -245,6 +245,56 @@ def test_approach_limit_is_not_served(s1002):
     assert lim.encode(HEADER, b"ws", 1, *beyond) is None
 
 
+def test_vehicle_batch_equals_one_wheelset_at_a_time(s1002):
+    """``hot_vehicle.VehicleBatch``: the elements of one compiled call are the bytes ``HotPath.encode_into``
+    writes wheelset by wheelset (computation_time aside), the loop stops at a pose the hot path does not
+    serve and goes on from the next one; each element's computation time is the one in its bytes, timed
+    by the compiled clock between perf_counter readings."""
+    from time import perf_counter
+
+    from numba import njit
+
+    from mkpyaw_ros.models.clock import PERF_COUNTER_IS_MONOTONIC, monotonic_s
+    from mkpyaw_ros.models.hot_vehicle import BATCH_CLOCK, VehicleBatch
+
+    assert PERF_COUNTER_IS_MONOTONIC == BATCH_CLOCK == sys.platform.startswith("linux")
+    now = njit(lambda: monotonic_s())
+    t1 = perf_counter()
+    c = now()
+    assert t1 <= c <= perf_counter()
+    cg, tg, _ = s1002
+    hp = HotPath(tg, MODEL)
+    ids = [b"ws1", b"wheelset_2", b"w3", b"ws_4"]       # prefixes of different lengths
+    poses = []
+    for Y, psi, dz in ((2.3, 0.0237, 0.06), (-3.1, -0.0412, 0.1), (80.0, 0.0, 0.1), (4.9, 0.0183, 0.05)):
+        rc = cg.rigid_contact(min(Y, 6.0), psi)
+        poses.append((Y, rc.vertical_mm + dz, rc.roll_rad, psi))
+    header = HEADER[4:]
+    b = VehicleBatch(hp, ids)
+    for k, p in enumerate(poses):
+        b.poses[k] = p
+        b.seqs[k] = 10 + k
+    buf = np.zeros(8 * 4096, np.uint8)
+    t0 = perf_counter()
+    assert b.into(buf, 28, header, 0, 4, t0) == 2         # the third pose is outside the table
+    ends = b.ends[:2].tolist()
+    assert b.into(buf, ends[1] + (-ends[1]) % 4, header, 3, 4, perf_counter()) == 4
+    assert 0.0 < b.out[0, 0] and b.out[0, 0] + b.out[1, 0] <= perf_counter() - t0
+    ref = np.zeros_like(buf)
+    starts = [28, ends[0] + (-ends[0]) % 4, None, ends[1] + (-ends[1]) % 4]
+    for k in (0, 1, 3):
+        end = hp.encode_into(ref, starts[k], header, ids[k], 10 + k, *poses[k])
+        assert end == b.ends[k]
+        at = starts[k] + len(header) + len(hp.prefix(ids[k], len(header) % 4))
+        at += (4 - at) % 8
+        got = buf[starts[k]:end].copy()
+        assert got[at - starts[k]:at - starts[k] + 8].view(np.float64)[0] == b.out[k, 0]
+        got[at - starts[k]:at - starts[k] + 8] = 0
+        assert bytes(got) == bytes(ref[starts[k]:end]), k
+    assert (b.out[3, 1], b.out[3, 3]) == (hp.result["left"][W_STATUS], hp.result["right"][W_STATUS])
+    assert not hp.step(*poses[2])
+
+
 @pytest.mark.parametrize("wheel", ["S1002", "measured_wheel_Car7216"])
 def test_window_scan_equals_a_scan_over_all_points(wheel):
     """The bounded window search (geometry/locus_window.py) returns the exact global min dz and the same

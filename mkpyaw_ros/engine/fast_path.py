@@ -15,7 +15,10 @@ message, force, torque; patches on demand for the markers).
 from __future__ import annotations
 
 import os
+from time import perf_counter
 from typing import Any, Optional
+
+import numpy as np
 
 from ..models.hot_path import MESSAGES, N_PATCH, N_WHEEL, W_APPROACH, W_MSG, W_N, W_NP, W_PMAX, W_STATUS
 from .convert import PatchSI, PaperPose, wheel_wrench
@@ -161,6 +164,9 @@ class FastPath:
         self.hp = HotPath(TabulatedGeometry(engine.geometry, table), cfg.model, engine.material, fixed, cfg.mode,
                           max_approach_mm=limit_mm, **model_options(cfg.model, cfg.model_options))
         self.wheels = (TableWheel("left", self.hp.result["left"]), TableWheel("right", self.hp.result["right"]))
+        self._batches: dict[tuple[bytes, ...], Any] = {}
+        self._buf = np.zeros(0, np.uint8)          # ``encode``'s message buffer, grown when needed, reused
+        self.batch((b"",))       # compiles / loads the vehicle loop now (VehicleBatch), not in a callback
 
     @classmethod
     def for_engine(cls, engine: Any, cache_dir: Optional[str] = None,
@@ -185,7 +191,8 @@ class FastPath:
         wheelset_id : ASCII bytes.
         seq : the wheelset's sequence number.
         p : the pose (``convert.pose_from_ros``).
-        t0 : ``perf_counter()`` at the start of the callback: computation_time = perf_counter() - t0.
+        t0 : ``perf_counter()`` at the start of the callback: computation_time = perf_counter() - t0 at the
+            end (None: from the call).
 
         Returns
         -------
@@ -193,12 +200,31 @@ class FastPath:
             None: FALLBACK of the hot path, or (mode penetration) a wheel's approach at or beyond
             ``limits.approach``.  After bytes, ``wheels`` hold the pose's two wheels.
         """
-        out = self.hp.encode(header, wheelset_id, seq, p.lateral_mm, p.vertical_mm, p.roll_rad, p.yaw_rad, t0)
-        if out is None:
+        need = len(header) + MAX_ELEMENT
+        if self._buf.size < need:
+            self._buf = np.zeros(need, np.uint8)
+        end = self.encode_into(self._buf, 0, header, wheelset_id, seq, p, t0)
+        if end is None:
             return None
-        self.wheels[0].update()
-        self.wheels[1].update()
-        return out
+        return memoryview(self._buf)[:end].tobytes()  # type: ignore[arg-type]  # a uint8 array is a buffer
+
+    def batch(self, ids: tuple[bytes, ...]) -> Any:
+        """The compiled loop over several wheelsets (``models.hot_vehicle.VehicleBatch``) for these ids, in
+        element order (cached); None where its clock is not ``time.perf_counter``'s (``BATCH_CLOCK``): the
+        caller then steps them one by one (``encode_into``)."""
+        from ..models.hot_vehicle import BATCH_CLOCK, VehicleBatch
+
+        if not BATCH_CLOCK:
+            return None
+        b = self._batches.get(ids)
+        if b is None:
+            b = self._batches[ids] = VehicleBatch(self.hp, list(ids))
+        return b
+
+    @staticmethod
+    def message(index: int) -> str:
+        """The status message of a hot-path message index (``VehicleBatch.out``, ``W_MSG``)."""
+        return _MESSAGES[index]
 
     def encode_into(self, buf: Any, pos: int, header: bytes, wheelset_id: bytes, seq: int, p: PaperPose,
                     t0: Optional[float] = None) -> Optional[int]:
@@ -218,8 +244,14 @@ class FastPath:
         int or None
             The element's end position; None as for ``encode`` (what was written is then to be overwritten).
         """
-        end = self.hp.encode_into(buf, pos, header, wheelset_id, seq, p.lateral_mm, p.vertical_mm, p.roll_rad,
-                                  p.yaw_rad, t0)
+        b = self.batch((wheelset_id,))
+        if b is None:
+            end = self.hp.encode_into(buf, pos, header, wheelset_id, seq, p.lateral_mm, p.vertical_mm, p.roll_rad,
+                                      p.yaw_rad, t0)
+        else:       # the compiled loop of the vehicle step, for one wheelset: the same bits on both topics
+            b.poses[0] = (p.lateral_mm, p.vertical_mm, p.roll_rad, p.yaw_rad)
+            b.seqs[0] = seq
+            end = int(b.ends[0]) if b.into(buf, pos, header, 0, 1, perf_counter() if t0 is None else t0) else -1
         if end < 0:
             return None
         self.wheels[0].update()

@@ -258,6 +258,8 @@ MP_FIELDS = ("eps", "clip", "correction", "yaw", "xd_scaled", "strip_mm", "min_s
              "order", "E_star", "prominence", "merge_mm", "gap3d", "one_region", "threshold", "min_prominence",
              "max_approach")
 _MP_MAX_APPROACH = MP_FIELDS.index("max_approach")
+#: the pose (Y, Z mm, phi, psi rad) of the compiling / cache-loading step at construction
+WARM_UP_POSE = (0.0, 0.1, 0.0, 0.0)
 _pack_f64 = struct.Struct("<d").pack_into
 
 
@@ -446,11 +448,16 @@ class HotPath:
         self._arena_l, self._arena_r = arenas
         self._tab_l, self._tab_r = tabs
         self._lay = np.stack(lays)
-        self._buf = np.zeros(max_message, np.uint8)
+        self.max_message = int(max_message)
+        self._buf = np.zeros(self.max_message, np.uint8)
         self._scratch = np.zeros(1)
         self._prefix: dict = {}
         self.mode = mode.encode()
-        self.step(0.0, 0.1, 0.0, 0.0)     # compile / load the cache
+        self.step(*WARM_UP_POSE)     # compile / load the cache
+        self.reset_whole_profile_runs()
+
+    def reset_whole_profile_runs(self) -> None:
+        """Set ``whole_profile_runs`` back to 0 (after a warm-up step)."""
         for side in ("left", "right"):
             self._part[side]["sc"][15] = 0.0
 
@@ -476,6 +483,20 @@ class HotPath:
             return None
         return memoryview(self._buf)[:m].tobytes()  # type: ignore[arg-type]  # a uint8 array is a buffer
 
+    def prefix(self, wheelset_id: bytes, align: int) -> bytes:
+        """The CDR bytes of WheelsetContact's three strings (wheelset id, model, mode) after a header that
+        ends at ``align`` mod 4 (cached)."""
+        key = (wheelset_id, align % 4)
+        pre = self._prefix.get(key)
+        if pre is None:
+            from ..session.cdr import _string
+
+            b = bytearray(b"\0" * (key[1] + 4))
+            for s in (wheelset_id, self.model.encode(), self.mode):
+                _string(b, s)
+            pre = self._prefix[key] = bytes(b[key[1] + 4:])
+        return pre
+
     def encode_into(self, buf: np.ndarray, pos: int, header: bytes, wheelset_id: bytes, seq: int, Y: float,
                     Z: float, phi: float, psi: float, t0: Optional[float] = None) -> int:
         """Write a WheelsetContact for the pose into ``buf`` from byte ``pos`` (an element of a larger
@@ -497,15 +518,7 @@ class HotPath:
         """
         n = len(header)
         end = pos + n
-        key = (wheelset_id, end % 4)
-        pre = self._prefix.get(key)      # the three strings' bytes after a header ending at this alignment
-        if pre is None:
-            from ..session.cdr import _string
-
-            b = bytearray(b"\0" * (end % 4 + 4))
-            for s in (wheelset_id, self.model.encode(), self.mode):
-                _string(b, s)
-            pre = self._prefix[key] = bytes(b[end % 4 + 4:])
+        pre = self.prefix(wheelset_id, end % 4)      # the three strings after a header ending there
         mv = memoryview(buf)  # type: ignore[arg-type]  # a uint8 array is a buffer; bytes in without numpy conversion
         mv[pos:end] = header
         mv[end:end + len(pre)] = pre

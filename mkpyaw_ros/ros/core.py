@@ -198,6 +198,7 @@ class ContactCore(VehicleStep):
         if vt is not None and self.own_ids == self.cfg.wheelset_ids:
             self.vehicle = VehicleState()
             self._vbuf = np.zeros(0, np.uint8)    # the VehicleContact buffer, grown when needed, reused
+            self._vehicle_ids = tuple(self.state[w].id_bytes for w in self.own_ids)   # element order
         elif vt is not None:
             self.get_logger().warning(  # type: ignore[attr-defined]
                 f"vehicle.pose_topic {vt['poses']!r} is not served: workers > 1 split the wheelsets over "
@@ -385,8 +386,8 @@ class ContactCore(VehicleStep):
 
     def _solve(self, wid: str, st: WheelsetState, header: bytes, sec: int, nsec: int, v: tuple[float, ...],
                t0: float, into: Optional[tuple[Any, int]] = None) -> tuple[Any, Any, int]:
-        """The answer of one decoded pose: checks (limits, stamp order), then the table path or the general
-        path; a bug in the computation is NOT_CONVERGED "internal error" (traceback logged, counted).
+        """The answer of one decoded pose: checks (limits, stamp order, ``_checked``), then the table path or
+        the general path (``_answer``).
 
         Parameters
         ----------
@@ -404,10 +405,22 @@ class ContactCore(VehicleStep):
             ``wheels``: two ``WheelSI`` (or the table path's ``TableWheel`` views); ``out``: the table
             path's bytes / end position, None when the answer is still to be encoded from ``wheels``.
         """
-        engine = self.engine
-        cfg = engine.cfg
+        check, stamp_ns = self._checked(wid, st, sec, nsec, v)
+        wheels, out = self._answer(wid, st, header, check, stamp_ns, t0, into)
+        return wheels, out, stamp_ns
+
+    def _checked(self, wid: str, st: WheelsetState, sec: int, nsec: int,
+                 v: tuple[float, ...]) -> tuple[Any, int]:
+        """The checks of one decoded pose: ``convert.pose_check`` (limits), then the stamp order against the
+        wheelset's last answered pose (older: INVALID_INPUT; older by more than ``time.backward_jump``: a
+        time jump, counted and warned, the ordering reset).
+
+        Returns
+        -------
+        (PoseCheck, int)
+            The check (OK with the pose, or the status and its message) and the stamp in ns."""
         x, y, z, qx, qy, qz, qw = v
-        check = pose_check(x, y, z, qx, qy, qz, qw, cfg.limits)
+        check = pose_check(x, y, z, qx, qy, qz, qw, self.engine.cfg.limits)
         stamp_ns = sec * 1_000_000_000 + nsec
         if check.status == _OK and st.last_stamp_ns is not None and stamp_ns < st.last_stamp_ns:
             back = st.last_stamp_ns - stamp_ns
@@ -420,11 +433,20 @@ class ContactCore(VehicleStep):
                 check = check.__class__(ContactStatus.INVALID_INPUT,
                                         f"stamp {stamp_ns} ns older than the previous pose's {st.last_stamp_ns} ns "
                                         f"(out of order; a jump back by more than time.backward_jump resets)")
+        return check, stamp_ns
+
+    def _answer(self, wid: str, st: WheelsetState, header: bytes, check: Any, stamp_ns: int, t0: float,
+                into: Optional[tuple[Any, int]] = None, table: bool = True) -> tuple[Any, Any]:
+        """The answer of a checked pose (``_checked``): rejected wheels, or the table path, or the general
+        path; a bug in the computation is NOT_CONVERGED "internal error" (traceback logged, counted).
+        Arguments and results as ``_solve``'s (without the stamp); ``table`` False: the general path at once
+        (the table path has already declined the pose)."""
+        engine = self.engine
         out: Any = None      # the table path's WheelsetContact bytes (or end position in ``into``)
         if check.status == _OK and check.pose is not None:   # (an OK check carries its pose)
             st.last_stamp_ns = stamp_ns
             try:
-                fast = self.fast
+                fast = self.fast if table else None
                 if fast is not None:   # the table path (docs/ros.md); None: a pose for the general path
                     if into is None:
                         out = fast.encode(header, st.id_bytes, st.sequence, check.pose, t0)
@@ -447,7 +469,7 @@ class ContactCore(VehicleStep):
                           for s in SIDES]
         else:
             wheels = [rejected_wheel(s, check.status, check.message) for s in SIDES]
-        return wheels, out, stamp_ns
+        return wheels, out
 
     def _count_dropped(self, st: WheelsetState | VehicleState, seq: Optional[int]) -> None:
         """A gap in the publisher's sequence numbers = inputs lost before the node (queue overflow).  A
@@ -500,18 +522,27 @@ class ContactCore(VehicleStep):
 
     def _account(self, st: WheelsetState, wheels: Any, t0: float, stamp_ns: int) -> None:
         """Statistics of one answer: computation time, stamp-to-answer latency, status counts."""
+        self._account_time(st, time.perf_counter() - t0, stamp_ns)
+        for w in wheels:
+            if self._count_status(st, w.status):
+                st.last_message = w.message
+
+    def _account_time(self, st: WheelsetState, computation_s: float, stamp_ns: int) -> None:
+        """The timing part of ``_account``: the answer's computation time (s) and its latency from the stamp."""
         st.period_count += 1
-        st.comp_s.append(time.perf_counter() - t0)
+        st.comp_s.append(computation_s)
         if stamp_ns > 0:
             now_ns = self.get_clock().now().nanoseconds if self._sim_time else time.time_ns()  # type: ignore[attr-defined]
             st.latency_s.append((now_ns - stamp_ns) * 1e-9)
-        counts = st.status_counts
-        for w in wheels:
-            s = w.status
-            counts[_STATUS_NAMES[s]] += 1
-            if s in _BAD:
-                st.period_bad += 1
-                st.last_message = w.message
+
+    @staticmethod
+    def _count_status(st: WheelsetState, status: int) -> bool:
+        """Count one wheel's status; True for a rejected one (the caller keeps its message)."""
+        st.status_counts[_STATUS_NAMES[status]] += 1
+        if status in _BAD:
+            st.period_bad += 1
+            return True
+        return False
 
     # -- diagnostics -------------------------------------------------------------------------------------
     def publish_diagnostics(self) -> None:
