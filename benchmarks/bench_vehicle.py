@@ -42,6 +42,7 @@ from mkpyaw_ros.engine import config as C  # noqa: E402
 from mkpyaw_ros.engine.convert import pose_to_ros  # noqa: E402
 
 _STAMP = struct.Struct("<iI")
+_F64 = struct.Struct("<d")
 N_WS = 4
 PHASE = 10       # wheelset j of a vehicle step is PHASE poses further on the hunting cycle
 
@@ -161,10 +162,18 @@ class VehicleIO:
         q = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
         self.pub = b.io.create_publisher(PoseArray, vt["poses"], q)
         self.recv: dict[int, int] = {}
+        self.comp: dict[int, float] = {}    # stamp -> the VehicleContact's computation_time (s), in the node
+        from mkpyaw_ros.session import cdr
 
-        def on(data: bytes, recv=self.recv, unpack=_STAMP.unpack_from, now=time.time_ns) -> None:
+        hend = cdr.header_end(templates[0])
+        at = cdr.vehicle_contact_head(templates[0][:hend], 0, N_WS)[1]   # every template: the same header length
+
+        def on(data: bytes, recv=self.recv, comp=self.comp, unpack=_STAMP.unpack_from, now=time.time_ns,
+               f64=_F64.unpack_from) -> None:
             s, ns = unpack(data, 4)
-            recv[s * 1_000_000_000 + ns] = now()
+            k = s * 1_000_000_000 + ns
+            recv[k] = now()
+            comp[k] = f64(data, at)[0]
 
         self.sub = b.io.create_subscription(VehicleContact, vt["contact"], on, q, raw=True)
         T.wait_for(lambda: self.pub.get_subscription_count() >= 2 and self.sub.get_publisher_count() >= 1, 120,
@@ -176,14 +185,20 @@ class VehicleIO:
         self.b.settle(quiet_s=1.0)
         BR.wait_until_quiet(self.recv, 1.0)
         self.recv.clear()
+        self.comp.clear()
         n = max(1, int(round(rate_hz * duration_s)))
         sent, pub_s = BR.paced_publish(n, rate_hz, [bytearray(t) for t in self.templates], [self.pub.publish], _STAMP)
         lat = BR.collect_latencies(self.recv, sent, duration_s)
         lost = len(sent) - lat.size
+        comp = np.array([self.comp[k] for k in sent if k in self.comp]) * 1e3
         return {"vehicle_steps_per_s": rate_hz, "sent": len(sent), "lost": lost,
                 "loss_pct": 100.0 * lost / max(1, len(sent)),
                 "latency_median_ms": float(np.median(lat)) if lat.size else float("nan"),
                 "latency_p99_ms": float(np.percentile(lat, 99)) if lat.size else float("nan"),
+                # the node's own time per vehicle step (VehicleContact.computation_time): the rest of the
+                # latency is transport, waiting for the callback thread and the receiver's wake-up
+                "computation_median_ms": float(np.median(comp)) if comp.size else float("nan"),
+                "computation_p99_ms": float(np.percentile(comp, 99)) if comp.size else float("nan"),
                 "achieved_publish_rate_hz": len(sent) / max(pub_s, 1e-9)}
 
 
@@ -224,8 +239,10 @@ def main(quick: bool = False) -> list[dict]:
                                  case=f"4 ws x 1 kHz, recording child, {kind} topics, {label}, run {k + 1}",
                                  target_met=bool(r["lost"] == 0 and r["latency_p99_ms"] <= 2.0))
                         rows.append(r)
+                        node = (f", in the node {r['computation_median_ms']:.2f} / {r['computation_p99_ms']:.2f} ms"
+                                if kind == "vehicle" else "")
                         print(f"{label}, run {k + 1} {kind:8s}: lost {r['lost']}/{r['sent']}, "
-                              f"median {r['latency_median_ms']:.2f} ms, p99 {r['latency_p99_ms']:.2f} ms "
+                              f"median {r['latency_median_ms']:.2f} ms, p99 {r['latency_p99_ms']:.2f} ms{node} "
                               f"(load {load:.2f})", flush=True)
             for label, (_, vtpl) in sets.items():
                 v.templates = vtpl
