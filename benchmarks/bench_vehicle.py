@@ -13,7 +13,8 @@ contact, 40 poses); in a vehicle step wheelset j is 10 poses further on the cycl
 - 4 wheelsets x 1 kHz, ``duration`` s per run, five runs each, alternating: per-wheelset topics (4000
   PoseStamped in, 12000 messages out per second) and vehicle topic (1000 PoseArray in, 1000 VehicleContact
   out): lost, median / p99 latency (publish to receipt of the answer; for the wheelset topics per pose),
-  the load average before each run;
+  on the vehicle topic the node's own time per step (VehicleContact.computation_time, median / p99), the
+  load average before each run;
 - both on the hunting cycle and on bench_ros's one served pose (every wheelset; the table path's ceiling);
 - the highest sustained vehicle-step rate of the process on each pose set (ramp; no loss, median <= 20 ms;
   and the highest with p99 <= 2 ms).
