@@ -21,6 +21,7 @@ from typing import Any, Optional
 import numpy as np
 
 from ..models.hot_path import MESSAGES, N_PATCH, N_WHEEL, W_APPROACH, W_MSG, W_N, W_NP, W_PMAX, W_STATUS
+from ..models.hot_vehicle import BATCH_CLOCK, VehicleBatch
 from .convert import PatchSI, PaperPose, wheel_wrench
 
 #: models the hot path runs (``models.hot_path.HotPath``)
@@ -212,8 +213,6 @@ class FastPath:
         """The compiled loop over several wheelsets (``models.hot_vehicle.VehicleBatch``) for these ids, in
         element order (cached); None where its clock is not ``time.perf_counter``'s (``BATCH_CLOCK``): the
         caller then steps them one by one (``encode_into``)."""
-        from ..models.hot_vehicle import BATCH_CLOCK, VehicleBatch
-
         if not BATCH_CLOCK:
             return None
         b = self._batches.get(ids)
@@ -249,9 +248,8 @@ class FastPath:
             end = self.hp.encode_into(buf, pos, header, wheelset_id, seq, p.lateral_mm, p.vertical_mm, p.roll_rad,
                                       p.yaw_rad, t0)
         else:       # the compiled loop of the vehicle step, for one wheelset: the same bits on both topics
-            b.poses[0] = (p.lateral_mm, p.vertical_mm, p.roll_rad, p.yaw_rad)
-            b.seqs[0] = seq
-            end = int(b.ends[0]) if b.into(buf, pos, header, 0, 1, perf_counter() if t0 is None else t0) else -1
+            b.set(0, p.lateral_mm, p.vertical_mm, p.roll_rad, p.yaw_rad, seq)
+            end = b.ends.item(0) if b.into(buf, pos, header, 0, 1, perf_counter() if t0 is None else t0) else -1
         if end < 0:
             return None
         self.wheels[0].update()

@@ -91,6 +91,9 @@ class VehicleBatch:
         self.ends = np.zeros(n, np.int64)
         self.out = np.zeros((n, 5))
         self._pre: dict[int, tuple[np.ndarray, np.ndarray]] = {}   # by len(header) % 4
+        t, w, T = hp.legendre
+        self._state = (hp._arena_l, hp._tab_l, hp._arena_r, hp._tab_r, hp._lay, hp.fixed, hp.mp, t, w, T,
+                       hp._scratch, self.poses, self.seqs)      # the call's leading arguments, fixed
         if n:       # compile / load the cache now, not in the first callback
             self.poses[0] = WARM_UP_POSE
             self.into(np.zeros(64 + hp.max_message, np.uint8), 0, bytes(8), 0, 1, perf_counter())
@@ -117,9 +120,16 @@ class VehicleBatch:
         -------
         int
             The first wheelset not served (k1: all); ``ends`` and ``out`` of the served ones."""
-        pre, plen = self._prefixes(len(header) % 4)     # every element starts 4-aligned
-        hp = self.hp
-        t, w, T = hp.legendre
-        return int(wheelsets_into(hp._arena_l, hp._tab_l, hp._arena_r, hp._tab_r, hp._lay, hp.fixed, hp.mp, t, w, T,
-                                  hp._scratch, self.poses, self.seqs, buf, pos, np.frombuffer(header, np.uint8), pre,
-                                  plen, k0, k1, t_start, self.ends, self.out))
+        got = self._pre.get(len(header) % 4)      # every element starts 4-aligned
+        pre, plen = got if got is not None else self._prefixes(len(header) % 4)
+        return wheelsets_into(*self._state, buf, pos, np.frombuffer(header, np.uint8), pre, plen, k0, k1, t_start,
+                              self.ends, self.out)
+
+    def set(self, k: int, Y: float, Z: float, phi: float, psi: float, seq: int) -> None:
+        """Pose (mm, rad) and sequence number of element ``k``."""
+        p = self.poses
+        p[k, 0] = Y
+        p[k, 1] = Z
+        p[k, 2] = phi
+        p[k, 3] = psi
+        self.seqs[k] = seq

@@ -175,8 +175,7 @@ class VehicleStep:
         j = k
         while j < len(checks) and checks[j] is not None and checks[j][0].status == ContactStatus.OK:
             p = checks[j][0].pose
-            batch.poses[j] = (p.lateral_mm, p.vertical_mm, p.roll_rad, p.yaw_rad)
-            batch.seqs[j] = states[j].sequence
+            batch.set(j, p.lateral_mm, p.vertical_mm, p.roll_rad, p.yaw_rad, states[j].sequence)
             states[j].last_stamp_ns = checks[j][1]
             j += 1
         try:
