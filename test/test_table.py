@@ -293,6 +293,15 @@ def test_vehicle_batch_equals_one_wheelset_at_a_time(s1002):
         assert bytes(got) == bytes(ref[starts[k]:end]), k
     assert (b.out[3, 1], b.out[3, 3]) == (hp.result["left"][W_STATUS], hp.result["right"][W_STATUS])
     assert not hp.step(*poses[2])
+    # bad input: a NaN pose is declined like any unserved one; indices, offsets and buffers the compiled loop
+    # could run past are refused before it; an empty batch does nothing
+    b.set(1, math.nan, poses[1][1], 0.0, 0.0, 11)
+    assert b.into(buf, 28, header, 0, 4, perf_counter()) == 1
+    for k0, k1, pos, bad in ((0, 5, 0, buf), (2, 1, 0, buf), (-1, 2, 0, buf), (0, 1, -4, buf),
+                             (0, 4, 0, buf[:4 * 4096]), (0, 1, 0, buf.astype(np.float64)), (0, 1, 0, buf.tolist())):
+        with pytest.raises(ValueError):
+            b.into(bad, pos, header, k0, k1, perf_counter())
+    assert VehicleBatch(hp, []).into(buf, 0, header, 0, 0, perf_counter()) == 0
 
 
 @pytest.mark.parametrize("wheel", ["S1002", "measured_wheel_Car7216"])

@@ -201,7 +201,7 @@ class FastPath:
             None: FALLBACK of the hot path, or (mode penetration) a wheel's approach at or beyond
             ``limits.approach``.  After bytes, ``wheels`` hold the pose's two wheels.
         """
-        need = len(header) + MAX_ELEMENT
+        need = len(header) + 4 + MAX_ELEMENT
         if self._buf.size < need:
             self._buf = np.zeros(need, np.uint8)
         end = self.encode_into(self._buf, 0, header, wheelset_id, seq, p, t0)
@@ -233,7 +233,7 @@ class FastPath:
         Parameters
         ----------
         buf : uint8 array of the enclosing message (encapsulation at byte 0), large enough
-            (``pos + len(header) + MAX_ELEMENT``).
+            (``pos + len(header) + 4 + MAX_ELEMENT``).
         pos : where the element starts (a multiple of 4).
         header : the Header bytes of the element (no encapsulation).
         wheelset_id, seq, p, t0 : as ``encode``.

@@ -451,6 +451,10 @@ class HotPath:
         self.max_message = int(max_message)
         self._buf = np.zeros(self.max_message, np.uint8)
         self._scratch = np.zeros(1)
+        t, w, T = self.legendre
+        #: the state arguments of a compiled loop over wheelsets (``hot_vehicle.wheelsets_into``'s leading ones)
+        self.loop_state = (self._arena_l, self._tab_l, self._arena_r, self._tab_r, self._lay, self.fixed, self.mp, t,
+                           w, T, self._scratch)
         self._prefix: dict = {}
         self.mode = mode.encode()
         self.step(*WARM_UP_POSE)     # compile / load the cache

@@ -91,9 +91,8 @@ class VehicleBatch:
         self.ends = np.zeros(n, np.int64)
         self.out = np.zeros((n, 5))
         self._pre: dict[int, tuple[np.ndarray, np.ndarray]] = {}   # by len(header) % 4
-        t, w, T = hp.legendre
-        self._state = (hp._arena_l, hp._tab_l, hp._arena_r, hp._tab_r, hp._lay, hp.fixed, hp.mp, t, w, T,
-                       hp._scratch, self.poses, self.seqs)      # the call's leading arguments, fixed
+        self._state: tuple[Any, ...] = hp.loop_state + (self.poses, self.seqs)   # the leading arguments, fixed
+        self._room = 4 + hp.max_message      # bytes an element may take after its header (alignment included)
         if n:       # compile / load the cache now, not in the first callback
             self.poses[0] = WARM_UP_POSE
             self.into(np.zeros(64 + hp.max_message, np.uint8), 0, bytes(8), 0, 1, perf_counter())
@@ -105,7 +104,7 @@ class VehicleBatch:
         got = self._pre.get(align)
         if got is None:
             rows = [self.hp.prefix(w, align) for w in self.ids]
-            pre = np.zeros((len(rows), max(len(r) for r in rows)), np.uint8)
+            pre = np.zeros((len(rows), max((len(r) for r in rows), default=0)), np.uint8)
             for k, r in enumerate(rows):
                 pre[k, :len(r)] = np.frombuffer(r, np.uint8)
             got = self._pre[align] = (pre, np.array([len(r) for r in rows], np.int64))
@@ -114,16 +113,28 @@ class VehicleBatch:
     def into(self, buf: np.ndarray, pos: int, header: bytes, k0: int, k1: int, t_start: float) -> int:
         """Elements k0 .. k1-1 (poses in ``poses[k]`` = Y, Z mm, phi, psi rad; sequences in ``seqs``) into
         ``buf`` from ``pos`` (``wheelsets_into``).  ``header``: the elements' Header bytes (no encapsulation);
-        ``buf`` large enough (``pos + (k1 - k0) * (len(header) + 4 + max_message)``).
+        ``buf`` a uint8 array of at least ``pos + (k1 - k0) * (len(header) + 4 + max_message)`` bytes.
 
         Returns
         -------
         int
-            The first wheelset not served (k1: all); ``ends`` and ``out`` of the served ones."""
+            The first wheelset not served (k1: all); ``ends`` and ``out`` of the served ones.
+
+        Raises
+        ------
+        ValueError
+            ``0 <= k0 <= k1 <= len(ids)`` does not hold, ``pos`` < 0, or ``buf`` is not a uint8 array of that
+            size (the compiled loop checks no bounds)."""
+        if not (0 <= k0 <= k1 <= self.seqs.shape[0] and pos >= 0 and isinstance(buf, np.ndarray)
+                and buf.dtype == np.uint8 and buf.ndim == 1
+                and buf.shape[0] >= pos + (k1 - k0) * (len(header) + self._room)):
+            raise ValueError(f"VehicleBatch.into: elements {k0}..{k1} of {self.seqs.shape[0]} from byte {pos} of "
+                             f"{getattr(buf, 'shape', type(buf).__name__)} (uint8, >= {len(header) + self._room} "
+                             "bytes per element)")
         got = self._pre.get(len(header) % 4)      # every element starts 4-aligned
         pre, plen = got if got is not None else self._prefixes(len(header) % 4)
-        return wheelsets_into(*self._state, buf, pos, np.frombuffer(header, np.uint8), pre, plen, k0, k1, t_start,
-                              self.ends, self.out)
+        return wheelsets_into(*self._state, buf, pos, np.frombuffer(header, np.uint8),  # type: ignore[call-arg]  # numba's Dispatcher.__call__ stub takes no *args
+                              pre, plen, k0, k1, t_start, self.ends, self.out)
 
     def set(self, k: int, Y: float, Z: float, phi: float, psi: float, seq: int) -> None:
         """Pose (mm, rad) and sequence number of element ``k``."""

@@ -339,8 +339,8 @@ def vehicle_contact_head(header: bytes, sequence: int, count: int) -> tuple[byte
         ``set_computation_time``).
     """
     buf = bytearray(vehicle_contact_head_size(header))
-    vehicle_contact_head_into(buf, header, sequence, count)
-    return bytes(buf), vehicle_contact_head_size(header) - 20
+    _, at = vehicle_contact_head_into(buf, header, sequence, count)
+    return bytes(buf), at
 
 
 def vehicle_contact_head_size(header: bytes) -> int:
