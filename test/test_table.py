@@ -341,7 +341,10 @@ def test_window_scan_equals_a_scan_over_all_points(wheel):
             d = fixed if fixed > 0.0 else max(-best, 0.0) * ct
             reach = max(d, level, deep * d) / ct + 0.05
             idx = np.nonzero(dz <= best + reach)[0]
-            assert got == (idx[0], idx[-1], best, reach), (side, k, got, idx[[0, -1]], best)
+            # the reach is the same formula in numba (fastmath: contractions may differ by the CPU in the last
+            # bit, 5e-17 on an AMD EPYC) and here: compared to 1e-12; indices and the minimum exactly
+            assert got[:3] == (idx[0], idx[-1], best), (side, k, got, idx[[0, -1]], best)
+            assert got[3] == pytest.approx(reach, rel=1e-12, abs=0.0), (side, k, got, reach)
             skipped.append(1.0 - done.mean())
     if wheel == "S1002":
         assert np.median(skipped) > 0.5
