@@ -39,6 +39,7 @@ def case(cg, Y, psi):
 
 
 # measured 18:30 UTC (published mkp-yaw vs KVM, %): eN / ep / eA / OR_C / OR_V; mkp-yaw-3d within 0.3 points
+# (before its residual-level rule, decision 11; with it see below)
 #  (-3, .02): -0.23 / -0.8 / -1.6 / 98.1 / 98.0      (3, .02): +0.22 / -1.8 / -1.0 / 98.6 / 98.2
 #  (0, .05):  -2.18 / -2.1 / -5.4 / 94.5 / 94.5      (2, 0):   -2.06 / -4.3 / -13.1 / 91.3 / 93.5
 #  (-2, .04): -0.37 / -0.9 / -2.1 / 97.6 / 97.7      (4, .05): -0.01 / -1.3 / -0.5 / 97.7 / 97.6
@@ -50,7 +51,9 @@ def test_mkp_yaw_within_tolerance_of_kvm(cg, Y, psi, model):
     assert r.status == ContactStatus.OK
     c = metrics.compare_results(r, k.kvm)
     assert abs(c.force_error) < 0.03
-    assert abs(c.pmax_error) < 0.05
+    # mkp-yaw-3d at (0, .05) and (2, 0): the residual-level rule (decision 11) acts: e_N +0.67 / -1.97 %, p_max
+    # -5.7 / -4.4 % (2026-12-24)
+    assert abs(c.pmax_error) < (0.06 if model == "mkp-yaw-3d" else 0.05)
     assert abs(c.area_error) < 0.16
     assert c.overlap_patch > 0.90 and c.overlap_pressure > 0.92
     if psi != 0.0:   # the yaw shift of the main axis helps whenever yaw != 0
@@ -219,7 +222,8 @@ def test_decision_coupled_rule_splits_distant_minima_below_eps_delta():
     g = c.wheel(c.rigid_contact(4.95, 0.0), "right")
     k = contact.solve_wheel(g, "kvm", approach_mm=DELTA, plane_rule="surface")
     split = metrics.compare_results(contact.solve_wheel(g, "mkp-yaw-3d", approach_mm=DELTA), k.kvm)
-    merged = metrics.compare_results(contact.solve_wheel(g, "mkp-yaw-3d", approach_mm=DELTA,
+    # merged = one basin, where the residual-level rule (decision 11, later) would act: switched off, as measured
+    merged = metrics.compare_results(contact.solve_wheel(g, "mkp-yaw-3d", approach_mm=DELTA, residual_level=False,
                                                          coupled_merge_mm=float("inf")), k.kvm)
     assert abs(split.force_error) < 0.03 and merged.force_error < -0.10
     assert split.overlap_patch > 0.88 > 0.8 > merged.overlap_patch

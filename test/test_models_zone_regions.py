@@ -96,12 +96,16 @@ def test_decision_one_zone_one_elastic_body(Y, yaw):
     g = _geom("measured_wheel_Car7216", Y, yaw)
     k = contact.solve_wheel(g, "kvm", approach_mm=DELTA, grid_mm=0.2)
     assert len(k.patches) == 1
-    sep = contact.solve_wheel(g, "mkp-yaw-3d", approach_mm=DELTA, zone_regions=False)
-    one = contact.solve_wheel(g, "mkp-yaw-3d", approach_mm=DELTA, zone_regions=True)
+    # the decision as measured: without the residual-level rule (decision 11, later), which acts on the one
+    # region of the zone: +3.97 / +0.0 % with it (2026-12-24)
+    sep = contact.solve_wheel(g, "mkp-yaw-3d", approach_mm=DELTA, zone_regions=False, residual_level=False)
+    one = contact.solve_wheel(g, "mkp-yaw-3d", approach_mm=DELTA, zone_regions=True, residual_level=False)
     e_sep = sep.normal_force_N / k.normal_force_N - 1.0
     e_one = one.normal_force_N / k.normal_force_N - 1.0
     assert e_sep > 0.4
     assert abs(e_one) < 0.03
+    default = contact.solve_wheel(g, "mkp-yaw-3d", approach_mm=DELTA)
+    assert abs(default.normal_force_N / k.normal_force_N - 1.0) < 0.05
 
 
 def test_decision_zone_forces_along_the_weighted_plane_normal():

@@ -84,7 +84,7 @@ def _window(prof, rz, par, work, seg, rmin, lb, done, fixed_delta, margin, deep)
 @njit(cache=True)
 def _wheel(prof, rz, par, work, axis, mins, info, crop, crop2, sg, R0, h, s_climb, flange_angle,
            tab, P0, dP, nP, F0, dF, nF, w0, wstep, seg, rmin, lb, seg_done, Y, Z, phi, psi, fixed_delta,
-           eps, clip, correction, yaw, xd_scaled, strip_mm, min_strips, max_strips, coupled, order,
+           eps, residual, clip, correction, yaw, xd_scaled, strip_mm, min_strips, max_strips, coupled, order,
            gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, prominence, merge_mm, gap3d, one_region, threshold,
            min_prominence, axis_span, margin, full, res):
     """One wheel: geometry, model and SI results into res (layout W_* then N_PATCH per patch); returns 0,
@@ -169,17 +169,17 @@ def _wheel(prof, rz, par, work, axis, mins, info, crop, crop2, sg, R0, h, s_clim
         if nk == 2:
             return two_regions(prof, par, work, axis, mins, info, crop, crop2, a, b, sliced, reach, kept[1], sg, h,
                                 s_climb, flange_angle, phik, psik, delta, theta_k, dzc, tab, cj, ck, cw, w0, wstep,
-                                eps, clip, correction, yaw, xd_scaled, strip_mm, min_strips, max_strips, coupled,
-                                order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, prominence, merge_mm, gap3d,
-                                fixed_delta > 0.0, res)
+                                eps, residual, clip, correction, yaw, xd_scaled, strip_mm, min_strips, max_strips,
+                                coupled, order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, prominence,
+                                merge_mm, gap3d, fixed_delta > 0.0, res)
     if n == 0:
         res[W_MSG] = 1
         return 0
     st_out = math.sin(sg * theta_k)
     npch = solve_plane(crop, n, delta, ct, st_out, sg, info[5], info[6], info[7], mins, nmin,
-                        flange_angle, phik, psik, gap3d, tab, cj, ck, cw, w0, wstep, eps, clip, correction, yaw,
-                        xd_scaled, strip_mm, min_strips, max_strips, coupled, order, gl_t, gl_w, leg_T, E_star, t8, w8,
-                        t5, w5, t3, w3, prominence, merge_mm, res, 0)
+                        flange_angle, phik, psik, gap3d, tab, cj, ck, cw, w0, wstep, eps, residual, clip, correction,
+                        yaw, xd_scaled, strip_mm, min_strips, max_strips, coupled, order, gl_t, gl_w, leg_T, E_star,
+                        t8, w8, t5, w5, t3, w3, prominence, merge_mm, res, 0)
     if npch == FALLBACK:
         return FALLBACK
     if npch == 0:
@@ -256,8 +256,9 @@ _N_SC = 16     # sc: sg, R0, h, s_climb, flange_angle, P0, dP, nP, F0, dF, nF, w
 #: the model parameters of ``HotPath.mp`` (one float64 array; flags 0 / 1, counts as floats), in this order
 MP_FIELDS = ("eps", "clip", "correction", "yaw", "xd_scaled", "strip_mm", "min_strips", "max_strips", "coupled",
              "order", "E_star", "prominence", "merge_mm", "gap3d", "one_region", "threshold", "min_prominence",
-             "max_approach")
+             "max_approach", "residual")
 _MP_MAX_APPROACH = MP_FIELDS.index("max_approach")
+_MP_RESIDUAL = MP_FIELDS.index("residual")
 #: the pose (Y, Z mm, phi, psi rad) of the compiling / cache-loading step at construction
 WARM_UP_POSE = (0.0, 0.1, 0.0, 0.0)
 _pack_f64 = struct.Struct("<d").pack_into
@@ -280,6 +281,7 @@ def _side(arena, tab, lay, Y, Z, phi, psi, fixed_delta, mp, gl_t, gl_w, leg_T, t
     clip, correction, yaw, xd_scaled = mp[1] != 0.0, mp[2] != 0.0, mp[3] != 0.0, mp[4] != 0.0
     coupled, gap3d, one_region = mp[8] != 0.0, mp[13] != 0.0, mp[14] != 0.0
     min_strips, max_strips, order = int(mp[6]), int(mp[7]), int(mp[9])
+    residual = mp[_MP_RESIDUAL]
     n, nr, ns, nb = lay[15], lay[16], lay[17], lay[18]
     o = lay
     prof = arena[o[0]:o[0] + 3 * n].reshape((3, n))
@@ -295,7 +297,7 @@ def _side(arena, tab, lay, Y, Z, phi, psi, fixed_delta, mp, gl_t, gl_w, leg_T, t
         r = _wheel(prof, arena[o[1]:o[1] + nr], arena[o[2]:o[2] + 13], work, axis, mins, arena[o[6]:o[6] + 17], crop,
                    crop2, sc[0], sc[1], sc[2], sc[3], sc[4], tab, sc[5], sc[6], int(sc[7]), sc[8], sc[9], int(sc[10]),
                    sc[11], sc[12], seg, arena[o[9]:o[9] + nb], arena[o[10]:o[10] + ns], arena[o[11]:o[11] + ns],
-                   Y, Z, phi, psi, fixed_delta, eps, clip, correction, yaw, xd_scaled, strip_mm, min_strips,
+                   Y, Z, phi, psi, fixed_delta, eps, residual, clip, correction, yaw, xd_scaled, strip_mm, min_strips,
                    max_strips, coupled, order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, prominence,
                    merge_mm, gap3d, one_region, threshold, min_prominence, sc[13] != 0.0, sc[14], full,
                    arena[o[13]:o[13] + RES_SIZE])
@@ -413,7 +415,7 @@ class HotPath:
                   prominence=mkp_solver.COUPLED_PROMINENCE_MM if st.secondary == "coupled" else 0.0,
                   merge_mm=st.merge_mm, gap3d=radius == "gap3d", one_region=model in PER_REGION_MODELS,
                   threshold=float(cg.contact_threshold_mm), min_prominence=float(cg.min_prominence_mm),
-                  max_approach=float(max_approach_mm))
+                  max_approach=float(max_approach_mm), residual=st.residual)
         self.mp = np.array([mp[k] for k in MP_FIELDS], np.float64)
         self.legendre = legendre_transform(st.n_targets)
         self.result = {}

@@ -14,7 +14,7 @@ from ..geometry.locus import _normal_angle
 from ..geometry.table_kernel import curvature_at
 from ..results import ContactStatus
 from .basins import basins_below, runs_below
-from .mkp_core import (M_GAMMA, M_N, M_PMAX, M_YL, M_YM, M_YPM, M_YR, M_AREA, M_S0, M_S1, coupled_levels, mkp_core,
+from .mkp_core import (M_GAMMA, M_N, M_PMAX, M_YL, M_YM, M_YPM, M_YR, M_AREA, M_S0, M_S1, coupled_levels, mkp_solve,
                        radius_sample_indices)
 
 FALLBACK = -1
@@ -64,19 +64,20 @@ def crop_axis(axis, m, delta, sg, crop, edge):
 
 @njit(cache=True)
 def solve_plane(crop, n, delta, ct, st_out, sg, xO, yO, zO, mins, nmin, flange_angle, phik, psik, gap3d, tab,
-                 cj, ck, cw, w0, wstep, eps, clip, correction, yaw, xd_scaled, strip_mm, min_strips, max_strips,
-                 coupled, order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, prominence, merge_mm, res, p0,
-                dy_merge=0.0, c0=0):
+                 cj, ck, cw, w0, wstep, eps, residual, clip, correction, yaw, xd_scaled, strip_mm, min_strips,
+                 max_strips, coupled, order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, prominence, merge_mm,
+                 res, p0, dy_merge=0.0, c0=0):
     """The model in ONE contact plane (a region's cropped main axis ``crop[:, :n]``, output order, approach
     ``delta`` mm, origin (xO, yO, zO) kernel frame, angle with cos ``ct``, output sine ``st_out``): R(y)
-    (for gap3d rescaled by the table's c R_w, ``mkp_core.gap_radius_scale``'s rule), ``mkp_core`` (and the
-    coupled secondary rule), then per patch the SI fields of ``mkp_core.mkp_wheel`` / ``engine.convert``
-    into res from patch slot p0 on; flange flags from the geometry's minima ``mins[:nmin]``.  Returns the
-    number of patches (0: none) or FALLBACK (more than MAX_PATCHES in all).  dy_merge > 0: the axis step (mm)
-    the coupled rule's merge span ``merge_mm / dy`` is counted in (that of the uncropped axis the general path
-    solves on: two minima exactly ``merge_mm`` apart are merged or not by the last bit of that step), else
-    this axis' own first step.  R(y) is written into crop row 6.  c0: the axis starts at column c0 of ``crop``
-    (its rows taken as contiguous slices, which numba compiles as such; ``crop[:, c0:]`` would be strided)."""
+    (for gap3d rescaled by the table's c R_w, ``mkp_core.gap_radius_scale``'s rule), ``mkp_core.mkp_solve``
+    (the coupled secondary rule, the residual-level rule), then per patch the SI fields of
+    ``mkp_core.mkp_wheel`` / ``engine.convert`` into res from patch slot p0 on; flange flags from the geometry's
+    minima ``mins[:nmin]``.  Returns the number of patches (0: none) or FALLBACK (more than MAX_PATCHES in
+    all).  dy_merge > 0: the axis step (mm) the coupled rule's merge span ``merge_mm / dy`` is counted in (that
+    of the uncropped axis the general path solves on: two minima exactly ``merge_mm`` apart are merged or not
+    by the last bit of that step), else this axis' own first step.  R(y) is written into crop row 6.  c0: the
+    axis starts at column c0 of ``crop`` (its rows taken as contiguous slices, which numba compiles as such;
+    ``crop[:, c0:]`` would be strided)."""
     y = crop[0, c0:c0 + n]
     xd = crop[1, c0:c0 + n]
     f = crop[2, c0:c0 + n]
@@ -110,9 +111,9 @@ def solve_plane(crop, n, delta, ct, st_out, sg, xO, yO, zO, mins, nmin, flange_a
         if bas.shape[0] > 1:
             lev = coupled_levels(y, xd, f, R, delta, eps, clip, correction, yaw, xd_scaled, strip_mm, min_strips,
                                  max_strips, order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, bas)
-    meta, strips, targets, coefs = mkp_core(y, xd, f, R, delta, eps, clip, correction, yaw, xd_scaled, strip_mm,
-                                            min_strips, max_strips, coupled, order, gl_t, gl_w, leg_T, E_star,
-                                            t8, w8, t5, w5, t3, w3, lev)
+    meta, strips, targets, coefs = mkp_solve(y, xd, f, R, delta, eps, residual, clip, correction, yaw, xd_scaled,
+                                             strip_mm, min_strips, max_strips, coupled, order, gl_t, gl_w, leg_T,
+                                             E_star, t8, w8, t5, w5, t3, w3, lev)
     npch = meta.shape[0]
     if p0 + npch > MAX_PATCHES:
         return FALLBACK

@@ -52,12 +52,16 @@ class MkpModel:
     secondary : str
         Default secondary-patch rule: "paper" (every interval f < eps*delta, Eq. (23)), "coupled" or
         "local" (docs/model-notes.md, decision 10).
+    residual_level : bool
+        Default of the residual-level rule (``mkp_core.mkp_solve``; docs/model-notes.md, decision 11):
+        False for the published models.
     """
 
     name: str
     yaw_axis: bool
     radius: str
     secondary: str
+    residual_level: bool = False
 
 
 @dataclass(frozen=True)
@@ -76,6 +80,7 @@ class _Settings:
     xd_scaled: bool
     secondary: str
     merge_mm: float
+    residual: float       # gain of the residual-level rule: 1.0 on, 0.0 off (decision 11)
 
 
 def solve_axis(model: MkpModel, axis: MainAxis, approach_mm: float, material: MaterialPair = STEEL, *,
@@ -83,7 +88,8 @@ def solve_axis(model: MkpModel, axis: MainAxis, approach_mm: float, material: Ma
                max_strips: int = 200, correction: bool = True, compressed_clip: bool = True,
                coupled: bool = True, kernel_order: int = 5, n_targets: int = 8,
                xd_mode: str = "geometric", n_strips: int = 16, secondary: Optional[str] = None,
-               coupled_merge_mm: float = COUPLED_MERGE_MM) -> WheelContactResult:
+               coupled_merge_mm: float = COUPLED_MERGE_MM,
+               residual_level: Optional[bool] = None) -> WheelContactResult:
     """An MKP model on a main axis, prescribed approach (Eqs. (23)-(35) of Sun et al. 2020).
 
     Parameters
@@ -123,6 +129,10 @@ def solve_axis(model: MkpModel, axis: MainAxis, approach_mm: float, material: Ma
     coupled_merge_mm : float
         secondary="coupled": two minima separated by a barrier below eps*delta are one basin when they lie
         closer than this (mm; decision 10); inf = always.
+    residual_level : bool or None
+        The residual-level rule (decision 11, an extension of the paper): a single patch whose own pressure
+        leaves the surfaces overlapping by r (mm) beyond its edges is solved again at the level
+        eps (delta + r); None -> the model's default (``mkp-yaw-3d``: on; the published models: off).
 
     Returns
     -------
@@ -135,7 +145,7 @@ def solve_axis(model: MkpModel, axis: MainAxis, approach_mm: float, material: Ma
         An option outside its domain.
     """
     s = _checked(model, epsilon, strip_mm, min_strips, max_strips, correction, compressed_clip, coupled,
-                 kernel_order, n_targets, xd_mode, n_strips, secondary, coupled_merge_mm)
+                 kernel_order, n_targets, xd_mode, n_strips, secondary, coupled_merge_mm, residual_level)
     delta, early = checked_approach(model.name, approach_mm)
     if early is not None:
         return early
@@ -150,9 +160,9 @@ def solve_axis(model: MkpModel, axis: MainAxis, approach_mm: float, material: Ma
             s.xd_scaled, s.strip_mm, s.min_strips, s.max_strips, s.order, tr[0], tr[1], tr[2], Es, *C.GAUSS, bas)
     else:
         lev = np.zeros(0)
-    meta, strips, _, coefs = C.mkp_core(axis.y_mm, axis.xd_mm, axis.f_mm, axis.R_mm, delta, s.eps, s.clip,
-                                        s.correction, model.yaw_axis, s.xd_scaled, s.strip_mm, s.min_strips,
-                                        s.max_strips, s.coupled, s.order, tr[0], tr[1], tr[2], Es, *C.GAUSS, lev)
+    meta, strips, _, coefs = C.mkp_solve(axis.y_mm, axis.xd_mm, axis.f_mm, axis.R_mm, delta, s.eps, s.residual,
+                                         s.clip, s.correction, model.yaw_axis, s.xd_scaled, s.strip_mm, s.min_strips,
+                                         s.max_strips, s.coupled, s.order, tr[0], tr[1], tr[2], Es, *C.GAUSS, lev)
     if meta.shape[0] == 0:
         return WheelContactResult.empty(model.name, ContactStatus.NO_CONTACT, approach_mm=delta,
                                         message="no gap below eps*delta on the main axis")
@@ -260,7 +270,8 @@ def _wheel_settings(model: MkpModel, options: dict[str, Any]) -> _Settings:
 
 def _checked(model: MkpModel, epsilon: float, strip_mm: Optional[float], min_strips: int, max_strips: int,
              correction: bool, compressed_clip: bool, coupled: bool, kernel_order: int, n_targets: int,
-             xd_mode: str, n_strips: int, secondary: Optional[str], coupled_merge_mm: float) -> _Settings:
+             xd_mode: str, n_strips: int, secondary: Optional[str], coupled_merge_mm: float,
+             residual_level: Optional[bool] = None) -> _Settings:
     """The options of ``solve_axis`` checked (ModelOptionError) and in the compiled core's form."""
     if not (0.0 < float(epsilon) <= 1.0):
         raise ModelOptionError(f"epsilon must lie in (0, 1], got {epsilon!r}")
@@ -281,8 +292,12 @@ def _checked(model: MkpModel, epsilon: float, strip_mm: Optional[float], min_str
         raise ModelOptionError(f"secondary must be one of {', '.join(SECONDARY_RULES)}, got {secondary!r}")
     if not float(coupled_merge_mm) >= 0.0:
         raise ModelOptionError(f"coupled_merge_mm must be >= 0 mm, got {coupled_merge_mm!r}")
+    residual = model.residual_level if residual_level is None else residual_level
+    if not isinstance(residual, (bool, np.bool_)):
+        raise ModelOptionError(f"residual_level must be True or False, got {residual_level!r}")
     return _Settings(float(epsilon), sm, mn, int(max_strips), bool(correction), bool(compressed_clip), bool(coupled),
-                     int(kernel_order), int(n_targets), xd_mode == "scaled", secondary, float(coupled_merge_mm))
+                     int(kernel_order), int(n_targets), xd_mode == "scaled", secondary, float(coupled_merge_mm),
+                     1.0 if residual else 0.0)
 
 
 def _legendre(n: int) -> tuple:
@@ -300,7 +315,7 @@ def _solve_hot(model: MkpModel, geom: WheelGeometryLike, ad: np.ndarray, delta: 
     Es = material.E_star_MPa
     th = geom.theta_c_rad
     R, out, srows = C.mkp_wheel(
-        ad, 1.0 / math.cos(th), delta, s.eps, s.clip, s.correction, model.yaw_axis, s.xd_scaled, s.strip_mm,
+        ad, 1.0 / math.cos(th), delta, s.eps, s.residual, s.clip, s.correction, model.yaw_axis, s.xd_scaled, s.strip_mm,
         s.min_strips, s.max_strips, s.coupled, s.order, tr[0], tr[1], tr[2], Es, *C.GAUSS,
         RADIUS_H_MM if radius == "gap3d" else 0.0, geom.mirror, geom.sign, th,
         COUPLED_PROMINENCE_MM if s.secondary == "coupled" else 0.0, s.merge_mm, geom.origin[2],

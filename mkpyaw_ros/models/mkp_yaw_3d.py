@@ -24,7 +24,7 @@ import functools
 from . import mkp_solver
 from .mkp_solver import MkpModel
 
-MODEL = MkpModel(name="mkp-yaw-3d", yaw_axis=True, radius="gap3d", secondary="coupled")
+MODEL = MkpModel(name="mkp-yaw-3d", yaw_axis=True, radius="gap3d", secondary="coupled", residual_level=True)
 
 solve_axis = functools.partial(mkp_solver.solve_axis, MODEL)
 solve_axis.__doc__ = ("MKP-YAW-3D on a main axis (R(y) used as given, coupled secondary rule): "
