@@ -491,12 +491,21 @@ def residual_interpenetration(y: np.ndarray, xd: np.ndarray, f: np.ndarray, delt
             continue
         if w.shape[0] == 0:
             w = strip_weights(meta, strips, coefs, y, f, delta)
+        ns = strips.shape[0]
         for t in RESIDUAL_AT:
             q = e + (d - e) * t
             xq = _interp_u(y0, idy, xd, q) if yaw else 0.0
-            r = delta - _interp_u(y0, idy, f, q) - strip_displacement(strips[:, 0], strips[:, 1], strips[:, 3],
-                                                                      strips[:, 4], w, q, xq, order, t8, w8, t5,
-                                                                      w5, t3, w3)
+            # u summed from the nearest strip inward; every term is >= 0, so delta - f - (partial u) bounds r
+            # from above: once it is below max(best, tol) the point cannot matter and the sum stops
+            r = delta - _interp_u(y0, idy, f, q)
+            stop = max(best, tol)
+            for m in range(ns):
+                j = ns - 1 - m if g == npch else m
+                if w[j] != 0.0:
+                    r -= w[j] * strip_integral(strips[j, 3], strips[j, 4] - xq, strips[j, 0] - q, strips[j, 1] - q,
+                                               order, t8, w8, t5, w5, t3, w3)
+                    if r <= stop:
+                        break
             if r > best:
                 best = r
     return best - tol
