@@ -447,7 +447,7 @@ def coupled_levels(y, xd, f, R, delta, eps, clip, correction, yaw, xd_scaled, st
 
 #: where the residual interpenetration of the residual-level rule is evaluated (``residual_interpenetration``):
 #: fractions of each interval from a patch's edge outward; one point per side (decision 11: 0.2, 0.4, 0.6, 0.8
-#: and 0.2, 0.5 gave the same sweeps within 0.4 points of P(|e_N| <= 5 %) at 2.3 and 1.6 times its cost)
+#: and 0.2, 0.5 gave the same sweeps within 0.4 points of P(|e_N| <= 5 %) at 2.6 and 1.5 times its cost)
 RESIDUAL_AT = (0.25,)
 #: the residual-level rule's tolerance (fraction of delta): smaller overlaps leave the patches as they are; about
 #: the model's own displacement error inside a patch (u + f - delta up to +-0.044 delta at S1002 Y = 1.5 mm;
@@ -464,7 +464,9 @@ def residual_interpenetration(y: np.ndarray, xd: np.ndarray, f: np.ndarray, delt
     causes at (x_d(y), y) (``strip_weights``, ``strip_displacement``), sampled at the fractions RESIDUAL_AT
     of every interval between neighbouring patches and between the outer edges and the ends of the run of
     f < delta around the outer patches' minima; -inf when no interval is left.  r > 0: the surfaces still
-    overlap there after the patches' deformation (docs/model-notes.md, decision 11)."""
+    overlap there after the patches' deformation (docs/model-notes.md, decision 11).  Exact where the result
+    is > 0; a point whose partial sum already shows r <= max(tol, the largest r so far) is left there (the
+    result is then <= 0 or another point's)."""
     n = y.shape[0]
     y0 = y[0]
     dy = y[1] - y[0]
