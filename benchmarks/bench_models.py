@@ -7,7 +7,7 @@ and numbers of the default "mkp-yaw" before the published model and the variant 
 "geometry_us" is ``ContactGeometry.wheel(...)`` (the models' hot path reads the main-axis rows directly,
 so the lazily built ``main_axis`` object is not part of it); the model time ("model_us") contains the
 geometry queries a model makes (x-curvature of the 3-D gap for R, contact point, angle, rolling radius),
-which for MKP / MKP-YAW run inside the one compiled call ``mkp_core.mkp_wheel``.
+which for MKP / MKP-YAW run inside the one compiled call ``mkp_wheel.mkp_wheel``.
 Each time is the median of ``repeats`` blocks' medians (``n`` calls per block), interleaved over the
 models, so a load burst of the shared machine hits all models alike; "best_us" is the fastest block's
 median (the least-disturbed figure).

@@ -1,4 +1,4 @@
-"""The residual-level rule of ``mkp-yaw-3d`` (decision 11 of docs/model-notes.md, ``mkp_core.mkp_solve``): a
+"""The residual-level rule of ``mkp-yaw-3d`` (decision 11 of docs/model-notes.md, ``mkp_levels.mkp_solve``): a
 single-basin patch whose own pressure leaves the surfaces overlapping outside it is solved again at a raised
 virtual-penetration level.  Hertzian gaps are untouched, the flat tread-to-flange transitions that the constant
 eps misses are corrected against KVM, the rule is continuous in the pose, the published models do not use it,
@@ -13,7 +13,7 @@ from mkpyaw_ros.geometry.contact_geometry import ContactGeometry
 from mkpyaw_ros.geometry.mainaxis import MainAxis
 from mkpyaw_ros.geometry.table import ContactTable, TabulatedGeometry
 from mkpyaw_ros.geometry.track import TrackSetup, parse_cant
-from mkpyaw_ros.models import mkp_core, mkp_yaw_3d
+from mkpyaw_ros.models import mkp_core, mkp_levels, mkp_yaw_3d
 from mkpyaw_ros.models.hot_path import W_N, HotPath
 from mkpyaw_ros.materials import STEEL
 from mkpyaw_ros.models.kernel import GAUSS
@@ -80,9 +80,9 @@ def test_residual_is_measured_outside_the_patch(s1002):
             ax.y_mm, ax.xd_mm, ax.f_mm, np.array(ax.R_mm), DELTA, 0.5, True, True, True, False, -16.0, 1, 200,
             True, 5, *_legendre(8), STEEL.E_star_MPa, *GAUSS, np.zeros(0))
         assert meta.shape[0] == 1
-        out[Y] = mkp_core.residual_interpenetration(ax.y_mm, ax.xd_mm, ax.f_mm, DELTA, meta, strips, coefs, True,
+        out[Y] = mkp_levels.residual_interpenetration(ax.y_mm, ax.xd_mm, ax.f_mm, DELTA, meta, strips, coefs, True,
                                                     5, *GAUSS, 0.0)
-    assert out[1.5] > 0.008 and out[4.0] < mkp_core.RESIDUAL_TOLERANCE * DELTA
+    assert out[1.5] > 0.008 and out[4.0] < mkp_levels.RESIDUAL_TOLERANCE * DELTA
 
 
 def test_rule_is_continuous_along_the_transition(s1002):

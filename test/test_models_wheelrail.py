@@ -257,7 +257,7 @@ def test_left_wheel_mirrors_right_wheel(cg):
 @pytest.mark.parametrize("Y,psi,side", [(3.0, 0.02, "right"), (-2.0, -0.04, "left"), (5.25, 0.03, "right"),
                                         (5.7, 0.05, "right"), (1.2, 0.0, "left")])
 def test_hot_path_equals_general_path(cg, Y, psi, side):
-    # the one-call wheel path (mkp_core.mkp_wheel) against prepared_axis + solve_axis + fill_from_geometry,
+    # the one-call wheel path (mkp_wheel.mkp_wheel) against prepared_axis + solve_axis + fill_from_geometry,
     # for each named model with its own R(y) and secondary rule (and the published one with the other R)
     g = cg.wheel(cg.rigid_contact(Y, psi), side)
     for mod, radius in ((mkp_yaw, None), (mkp_yaw, "gap3d"), (mkp, None), (mkp_yaw_3d, None)):

@@ -37,7 +37,7 @@ class WheelGeometryLike(Protocol):
     """The per-pose geometry of one wheel that MKP-YAW, MKP, KP and Hertz consume.
 
     The scalar attributes and ``main_axis`` are the seed's Eqs. (8)-(10), (30)-(31) (Sun et al. 2020);
-    the kernel-frame accessors feed the compiled hot path (``models.mkp_core.mkp_wheel``), which
+    the kernel-frame accessors feed the compiled hot path (``models.mkp_wheel.mkp_wheel``), which
     evaluates the 3-D gap (``geometry.gap``) for R(y) (docs/model-notes.md, decision 1).
     """
 

@@ -1,5 +1,5 @@
 """Runs and basins of a gap f(y) below a level on a main axis (grid index space), compiled: the patches'
-intervals of the secondary rules (``mkp_core.coupled_levels``, ``mkp_solver``) and the runs f < delta on which
+intervals of the secondary rules (``mkp_levels.coupled_levels``, ``mkp_solver``) and the runs f < delta on which
 R(y) is sampled (``mkp_core.gap_radius_scale``, ``hot_plane.solve_plane``).  f in mm on a uniform grid.
 """
 from __future__ import annotations

@@ -15,8 +15,8 @@ below the approach, ``locus._node_span``), the main axis cropped to the region f
 nodes; the models see nothing else), R(y) = R_w / cos(theta_c), for "gap3d" rescaled on every run f < delta
 by the table's c R_w at ``mkp_core.radius_sample_indices`` (the same rule as ``mkp_core.gap_radius_scale``,
 with the curvature from ``geometry.table_kernel`` instead of a Newton solve per sample), ``mkp_core.mkp_core``
-(and ``basins.basins_below`` / ``mkp_core.coupled_levels`` for secondary="coupled"), then per patch the contact point,
-rolling radius and angle as ``mkp_core.mkp_wheel`` computes them, and the ROS conversion of
+(and ``basins.basins_below`` / ``mkp_levels.coupled_levels`` for secondary="coupled"), then per patch the contact point,
+rolling radius and angle as ``mkp_wheel.mkp_wheel`` computes them, and the ROS conversion of
 ``engine.convert.wheel_to_si``.  A case the lean path does not cover (a pose outside the table, off the
 profiles, flange climbing, a patch at the end of the profile data: all of them carry a message; for a
 region-by-region model what ``hot_regions`` does not reproduce, docs/table.md "The hot path") returns

@@ -14,8 +14,8 @@ from ..geometry.locus import _normal_angle
 from ..geometry.table_kernel import curvature_at
 from ..results import ContactStatus
 from .basins import basins_below, runs_below
-from .mkp_core import (M_GAMMA, M_N, M_PMAX, M_YL, M_YM, M_YPM, M_YR, M_AREA, M_S0, M_S1, coupled_levels, mkp_solve,
-                       radius_sample_indices)
+from .mkp_core import M_AREA, M_GAMMA, M_N, M_PMAX, M_S0, M_S1, M_YL, M_YM, M_YPM, M_YR, radius_sample_indices
+from .mkp_levels import coupled_levels, mkp_solve
 
 FALLBACK = -1
 MAX_PATCHES = 16
@@ -69,9 +69,9 @@ def solve_plane(crop, n, delta, ct, st_out, sg, xO, yO, zO, mins, nmin, flange_a
                  res, p0, dy_merge=0.0, c0=0):
     """The model in ONE contact plane (a region's cropped main axis ``crop[:, :n]``, output order, approach
     ``delta`` mm, origin (xO, yO, zO) kernel frame, angle with cos ``ct``, output sine ``st_out``): R(y)
-    (for gap3d rescaled by the table's c R_w, ``mkp_core.gap_radius_scale``'s rule), ``mkp_core.mkp_solve``
+    (for gap3d rescaled by the table's c R_w, ``mkp_core.gap_radius_scale``'s rule), ``mkp_levels.mkp_solve``
     (the coupled secondary rule, the residual-level rule), then per patch the SI fields of
-    ``mkp_core.mkp_wheel`` / ``engine.convert`` into res from patch slot p0 on; flange flags from the geometry's
+    ``mkp_wheel.mkp_wheel`` / ``engine.convert`` into res from patch slot p0 on; flange flags from the geometry's
     minima ``mins[:nmin]``.  Returns the number of patches (0: none) or FALLBACK (more than MAX_PATCHES in
     all).  dy_merge > 0: the axis step (mm) the coupled rule's merge span ``merge_mm / dy`` is counted in (that
     of the uncropped axis the general path solves on: two minima exactly ``merge_mm`` apart are merged or not

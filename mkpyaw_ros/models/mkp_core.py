@@ -2,7 +2,8 @@
 kernel at Gauss-Legendre targets, force, area and p_max in one compiled call (no Python per strip).
 
 Same mathematics as the numpy oracle ``models.reference`` (``build_patches`` + ``kernel_I``); the tests
-check that both agree.  Called through ``models.mkp_solver``.  Units: mm, N, MPa.
+check that both agree.  Called through ``models.mkp_solver``; the levels beyond the paper's eps*delta are
+``models.mkp_levels``, the one-call wheel step ``models.mkp_wheel``.  Units: mm, N, MPa.
 """
 from __future__ import annotations
 
@@ -12,11 +13,10 @@ import numpy as np
 from numba import njit
 
 from ..geometry.gap import x_curvature
-# FASTMATH: LLVM fast-math flags that keep NaN / inf semantics; _normal_angle: the contact-plane inclination of one
-# locus point (rad), inlined
-from ..geometry.locus import FASTMATH, _normal_angle
-from .basins import basins_below, runs_below
-from .kernel import GAUSS, strip_displacement, strip_integral
+# FASTMATH: LLVM fast-math flags that keep NaN / inf semantics
+from ..geometry.locus import FASTMATH
+from .basins import runs_below
+from .kernel import GAUSS, strip_integral
 
 # meta columns of one patch
 (M_YL, M_YR, M_YM, M_ALPHA, M_GAMMA, M_YBL, M_YBR, M_N, M_PMAX, M_YPM, M_AREA, M_TOUCH, M_S0, M_S1, M_T0, M_T1,
@@ -108,6 +108,23 @@ def _sub_legendre(nst: int, nterms: int) -> np.ndarray:
 
 
 _PSUB = _sub_legendre(SUB_TABLE_STRIPS, SUB_TABLE_TERMS)
+
+
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH, inline="always")
+def run_ends(y: np.ndarray, f: np.ndarray, k: int, delta: float) -> tuple:
+    """Ends (mm) of the run of f < delta around grid index k: the linear crossings of f = delta, or the axis'
+    ends where the run reaches them (the compressed-state clip, A.6; the residual-level rule's tails)."""
+    n = y.shape[0]
+    dy = y[1] - y[0]
+    kl = k
+    while kl > 0 and f[kl - 1] < delta:
+        kl -= 1
+    kr = k
+    while kr < n - 1 and f[kr + 1] < delta:
+        kr += 1
+    ydl = y[kl - 1] + (delta - f[kl - 1]) / (f[kl] - f[kl - 1]) * dy if kl > 0 else y[0]
+    ydr = y[kr] + (delta - f[kr]) / (f[kr + 1] - f[kr]) * dy if kr < n - 1 else y[n - 1]
+    return ydl, ydr
 
 
 @njit(cache=True, error_model="numpy", fastmath=FASTMATH)
@@ -203,20 +220,11 @@ def mkp_core(y: np.ndarray, xd: np.ndarray, f: np.ndarray, R: np.ndarray, delta:
             yr = y[n - 1]
         # 3. compressed-state clip: y-range inside the interval of f < delta around y_m
         if clip:
-            kl = k
-            while kl > 0 and f[kl - 1] < delta:
-                kl -= 1
-            kr = k
-            while kr < n - 1 and f[kr + 1] < delta:
-                kr += 1
-            if kl > 0:
-                ydl = y[kl - 1] + (delta - f[kl - 1]) / (f[kl] - f[kl - 1]) * dy
-                if ydl > yl:
-                    yl = ydl
-            if kr < n - 1:
-                ydr = y[kr] + (delta - f[kr]) / (f[kr + 1] - f[kr]) * dy
-                if ydr < yr:
-                    yr = ydr
+            ydl, ydr = run_ends(y, f, k, delta)
+            if ydl > yl:
+                yl = ydl
+            if ydr < yr:
+                yr = ydr
         if not yr > yl:
             continue
         nst = int(math.ceil((yr - yl) / strip_mm)) if strip_mm > 0.0 else int(-strip_mm)
@@ -381,259 +389,6 @@ def gap_radius_scale(y, xd, f, R, Rn, delta, h_mm, mirror, xO, yO, dzO, theta_k,
                 R[i] = Rn[i] / rho
 
 
-@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
-def strip_weights(meta: np.ndarray, strips: np.ndarray, coefs: np.ndarray, y: np.ndarray, f: np.ndarray,
-                  delta: float) -> np.ndarray:
-    """Per strip of a solution of ``mkp_core`` the weight w_j = (delta - f(eta_j)) / I(eta_j) (dimensionless,
-    I from the patch's Legendre series) with which ``strip_displacement`` gives the displacement (mm) its
-    pressure causes: u = sum_j w_j S_j (Eq. (32)-(33), E* cancels); 0 where I <= 0 or delta <= f."""
-    y0 = y[0]
-    idy = 1.0 / (y[1] - y[0])
-    w = np.zeros(strips.shape[0])
-    for k in range(meta.shape[0]):
-        yl = meta[k, M_YL]
-        yr = meta[k, M_YR]
-        for j in range(int(meta[k, M_S0]), int(meta[k, M_S1])):
-            eta = strips[j, 2]
-            t = (2.0 * eta - (yl + yr)) / (yr - yl)
-            if t < -1.0:
-                t = -1.0
-            elif t > 1.0:
-                t = 1.0
-            I = _legval(coefs[k], t)
-            dwr = delta - _interp_u(y0, idy, f, eta)
-            if I > 0.0 and dwr > 0.0:
-                w[j] = dwr / I
-    return w
-
-
-@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
-def coupled_levels(y, xd, f, R, delta, eps, clip, correction, yaw, xd_scaled, strip_mm, min_strips, max_strips,
-                   order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, bas):
-    """Per-point levels of secondary="coupled" for the basins ``bas`` (>= 2 rows of ``basins_below``):
-    docs/model-notes.md decision 10 (pass 1 = the primary basin alone with eps*delta, then
-    level f_o + eps (delta - u_p - f_o) on every other basin; empty array when pass 1 has no patch)."""
-    n = y.shape[0]
-    kprim = 0
-    for k in range(bas.shape[0]):
-        if f[bas[k, 2]] < f[bas[kprim, 2]]:
-            kprim = k
-    lev = np.full(n, -np.inf)
-    for i in range(bas[kprim, 0], bas[kprim, 1]):
-        lev[i] = eps * delta
-    meta, strips, targets, coefs = mkp_core(y, xd, f, R, delta, eps, clip, correction, yaw, xd_scaled, strip_mm,
-                                            min_strips, max_strips, True, order, gl_t, gl_w, leg_T, E_star,
-                                            t8, w8, t5, w5, t3, w3, lev)
-    if meta.shape[0] == 0:
-        return np.zeros(0)
-    lo = np.ascontiguousarray(strips[:, 0])
-    hi = np.ascontiguousarray(strips[:, 1])
-    a = np.ascontiguousarray(strips[:, 3])
-    xs = np.ascontiguousarray(strips[:, 4])
-    w = strip_weights(meta, strips, coefs, y, f, delta)
-    for k in range(bas.shape[0]):
-        if k == kprim:
-            continue
-        im = bas[k, 2]
-        xo = xd[im] if yaw else 0.0
-        u_p = strip_displacement(lo, hi, a, xs, w, y[im], xo, order, t8, w8, t5, w5, t3, w3)
-        d_i = delta - u_p
-        fo = f[im]
-        if d_i > fo:
-            for i in range(bas[k, 0], bas[k, 1]):
-                lev[i] = fo + eps * (d_i - fo)
-    return lev
-
-
-#: where the residual interpenetration of the residual-level rule is evaluated (``residual_interpenetration``):
-#: fractions of each interval from a patch's edge outward; one point per side (decision 11: 0.2, 0.4, 0.6, 0.8
-#: and 0.2, 0.5 gave the same sweeps within 0.4 points of P(|e_N| <= 5 %) at 2.6 and 1.5 times its cost)
-RESIDUAL_AT = (0.25,)
-#: the residual-level rule's tolerance (fraction of delta): smaller overlaps leave the patches as they are; about
-#: the model's own displacement error inside a patch (u + f - delta up to +-0.044 delta at S1002 Y = 1.5 mm;
-#: decision 11: 0 / 0.025 / 0.05 measured on the full sweeps)
-RESIDUAL_TOLERANCE = 0.05
-
-
-@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
-def residual_interpenetration(y: np.ndarray, xd: np.ndarray, f: np.ndarray, delta: float, meta: np.ndarray,
-                              strips: np.ndarray, coefs: np.ndarray, yaw: bool, order: int, t8, w8, t5, w5, t3,
-                              w3, tol: float) -> float:
-    """The largest residual interpenetration r = delta - f(y) - u(y) (mm) outside the patches of a
-    ``mkp_core`` solution (patches in ascending y) less ``tol`` (mm): u is the displacement their MKP pressure
-    causes at (x_d(y), y) (``strip_weights``, ``strip_displacement``), sampled at the fractions RESIDUAL_AT
-    of every interval between neighbouring patches and between the outer edges and the ends of the run of
-    f < delta around the outer patches' minima; -inf when no interval is left.  r > 0: the surfaces still
-    overlap there after the patches' deformation (docs/model-notes.md, decision 11).  Exact where the result
-    is > 0; a point whose partial sum already shows r <= max(tol, the largest r so far) is left there (the
-    result is then <= 0 or another point's)."""
-    n = y.shape[0]
-    y0 = y[0]
-    dy = y[1] - y[0]
-    idy = 1.0 / dy
-    npch = meta.shape[0]
-    kl = min(max(int(round((meta[0, M_YM] - y0) * idy)), 0), n - 1)
-    while kl > 0 and f[kl - 1] < delta:
-        kl -= 1
-    kr = min(max(int(round((meta[npch - 1, M_YM] - y0) * idy)), 0), n - 1)
-    while kr < n - 1 and f[kr + 1] < delta:
-        kr += 1
-    ends_l = y[kl]         # the run's ends: the crossing of f = delta, or the axis' end
-    if kl > 0 and f[kl - 1] >= delta:
-        ends_l = y[kl - 1] + (delta - f[kl - 1]) / (f[kl] - f[kl - 1]) * dy
-    ends_r = y[kr]
-    if kr < n - 1 and f[kr + 1] >= delta:
-        ends_r = y[kr] + (delta - f[kr]) / (f[kr + 1] - f[kr]) * dy
-    best = -np.inf
-    w = np.zeros(0)
-    for g in range(npch + 1):
-        e = meta[0, M_YL] if g == 0 else meta[g - 1, M_YR]     # from the patch edge ...
-        d = ends_l if g == 0 else (ends_r if g == npch else meta[g, M_YL])    # ... outward
-        if not (d < e if g == 0 else d > e):
-            continue
-        if w.shape[0] == 0:
-            w = strip_weights(meta, strips, coefs, y, f, delta)
-        ns = strips.shape[0]
-        for t in RESIDUAL_AT:
-            q = e + (d - e) * t
-            xq = _interp_u(y0, idy, xd, q) if yaw else 0.0
-            # u summed from the nearest strip inward; every term is >= 0, so delta - f - (partial u) bounds r
-            # from above: once it is below max(best, tol) the point cannot matter and the sum stops
-            r = delta - _interp_u(y0, idy, f, q)
-            stop = max(best, tol)
-            for m in range(ns):
-                j = ns - 1 - m if g == npch else m
-                if w[j] != 0.0:
-                    r -= w[j] * strip_integral(strips[j, 3], strips[j, 4] - xq, strips[j, 0] - q, strips[j, 1] - q,
-                                               order, t8, w8, t5, w5, t3, w3)
-                    if r <= stop:
-                        break
-            if r > best:
-                best = r
-    return best - tol
-
-
-@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
-def mkp_solve(y: np.ndarray, xd: np.ndarray, f: np.ndarray, R: np.ndarray, delta: float, eps: float,
-              residual: float, clip: bool, correction: bool, yaw: bool, xd_scaled: bool, strip_mm: float,
-              min_strips: int, max_strips: int, coupled: bool, order: int, gl_t: np.ndarray, gl_w: np.ndarray,
-              leg_T: np.ndarray, E_star: float, t8, w8, t5, w5, t3, w3, lev: np.ndarray):
-    """``mkp_core`` with the residual-level rule (decision 11 of docs/model-notes.md; an extension of the
-    paper, ``residual`` = its gain, 0 = off = the paper): when the patches lie at the uniform level eps*delta
-    (one basin; ``coupled_levels``' per-basin levels stay as they are) and their pressure leaves the
-    surfaces overlapping outside them by more than RESIDUAL_TOLERANCE delta (``residual_interpenetration``:
-    the excess r, mm), they are solved again at the level eps (delta + residual r) (eps capped at 1): the
-    virtual penetration is raised by eps times the overlap the patches' deformation does not relieve.  Same
-    returns as ``mkp_core``."""
-    meta, strips, targets, coefs = mkp_core(y, xd, f, R, delta, eps, clip, correction, yaw, xd_scaled, strip_mm,
-                                            min_strips, max_strips, coupled, order, gl_t, gl_w, leg_T, E_star,
-                                            t8, w8, t5, w5, t3, w3, lev)
-    if residual > 0.0 and lev.shape[0] == 0 and meta.shape[0] > 0:
-        r = residual_interpenetration(y, xd, f, delta, meta, strips, coefs, yaw, order, t8, w8, t5, w5, t3, w3,
-                                      RESIDUAL_TOLERANCE * delta)
-        if r > 0.0:
-            e2 = min(eps * (1.0 + residual * r / delta), 1.0)
-            meta, strips, targets, coefs = mkp_core(y, xd, f, R, delta, e2, clip, correction, yaw, xd_scaled,
-                                                    strip_mm, min_strips, max_strips, coupled, order, gl_t, gl_w,
-                                                    leg_T, E_star, t8, w8, t5, w5, t3, w3, lev)
-    return meta, strips, targets, coefs
-
-
-# rows of the per-strip output of mkp_wheel and columns of its per-patch point output
-S_ETA, S_A, S_XD, S_XL, S_XR, S_XP = range(6)
-P_XPM, P_X0, P_Y0, P_Z0, P_RW, P_ANG = range(6)
-
-
-@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
-def mkp_wheel(ax, inv_cos, delta, eps, residual, clip, correction, yaw, xd_scaled, strip_mm, min_strips, max_strips,
-              coupled, order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, h_mm, mirror, sign, theta_out,
-              prominence, merge_mm, zO, xO, yO, dzO, theta_k, Y, Zc, phi, psi, w0, wstep, Rv, Dv, r0, rstep, rz, axis_y,
-              axis_yw):
-    """The whole MKP / MKP-YAW wheel step in one compiled call (the geometry's per-pose arrays in, numbers
-    out): R(y) = R_w / cos(theta_c) rescaled on every run f < delta to the x-curvature of the 3-D gap
-    (``gap_radius_scale``, spacing h_mm; h_mm <= 0: no rescaling), the levels of secondary="coupled"
-    when prominence > 0 (``basins_below`` + ``coupled_levels``, minima closer than merge_mm with a barrier
-    below eps*delta merged; prominence 0: the paper's rule), then ``mkp_core``, then
-    per patch the contact point (x_d at the p_max position), its track position, R_w and contact angle
-    (as ``WheelGeometry.point_properties``).  ax: the WheelGeometry's axis rows (y, x_d, f, R_w, t, y_w).
-    Returns (R, out[np, N_META + 7 + n_targets] = meta | points (x_pm, x0, y0, z0, R_w, contact angle,
-    max a) | Legendre coefficients of I, srows[6, ns] = (eta, a, x_d, x_d - a, x_d + a, x_d)) (mm, N, MPa,
-    rad)."""
-    y = ax[0]
-    xd = ax[1]
-    f = ax[2]
-    n = y.shape[0]
-    R = ax[3] * inv_cos
-    if h_mm > 0.0:
-        gap_radius_scale(y, xd, f, R, ax[3] * inv_cos, delta, h_mm, mirror, xO, yO, dzO, theta_k, Y, Zc, phi, psi,
-                         w0, wstep, Rv, Dv, r0, rstep, rz, axis_y, axis_yw)
-    lev = np.zeros(0)
-    if prominence > 0.0:   # secondary="coupled" (decision 10)
-        bas = basins_below(f, delta, prominence, eps * delta, merge_mm / (y[1] - y[0]))
-        if bas.shape[0] > 1:
-            lev = coupled_levels(y, xd, f, R, delta, eps, clip, correction, yaw, xd_scaled, strip_mm, min_strips,
-                                 max_strips, order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, bas)
-    meta, strips, targets, coefs = mkp_solve(y, xd, f, R, delta, eps, residual, clip, correction, yaw, xd_scaled,
-                                             strip_mm, min_strips, max_strips, coupled, order, gl_t, gl_w, leg_T,
-                                             E_star, t8, w8, t5, w5, t3, w3, lev)
-    ns = strips.shape[0]
-    npch = meta.shape[0]
-    ntp = coefs.shape[1]
-    out = np.empty((npch, N_META + 7 + ntp))
-    srows = np.empty((6, ns))
-    for j in range(ns):
-        a = strips[j, 3]
-        x = strips[j, 4]
-        srows[0, j] = strips[j, 2]
-        srows[1, j] = a
-        srows[2, j] = x
-        srows[3, j] = x - a
-        srows[4, j] = x + a
-        srows[5, j] = x
-    pts = out[:, N_META:N_META + 7]
-    y0 = y[0]
-    dy = y[1] - y[0]
-    idy = 1.0 / dy
-    ct = math.cos(theta_out)
-    st = math.sin(theta_out)
-    for p in range(npch):
-        yq = meta[p, M_YPM]
-        if yaw:
-            qx = meta[p, M_YM] + (yq - meta[p, M_YM]) / meta[p, M_GAMMA] if xd_scaled else yq
-            xq = _interp_u(y0, idy, xd, qx)
-        else:
-            xq = 0.0
-        pts[p, 0] = xq
-        pts[p, 1] = xO + xq
-        pts[p, 2] = sign * yO + yq * ct
-        pts[p, 3] = zO - yq * st
-        if y0 <= yq <= y[n - 1]:
-            s = (yq - y0) / dy
-            k = int(s)
-            if k > n - 2:
-                k = n - 2
-            if k < 0:
-                k = 0
-            w = (yq - y[k]) / (y[k + 1] - y[k])
-            pts[p, 4] = ax[3, k] + w * (ax[3, k + 1] - ax[3, k])
-            g0 = sign * _normal_angle(ax[4, k], phi, psi)
-            g1 = sign * _normal_angle(ax[4, k + 1], phi, psi)
-            pts[p, 5] = g0 + w * (g1 - g0)
-        else:
-            pts[p, 4] = np.nan
-            pts[p, 5] = np.nan
-        amax = 0.0
-        for j in range(int(meta[p, M_S0]), int(meta[p, M_S1])):
-            if srows[1, j] > amax:
-                amax = srows[1, j]
-        pts[p, 6] = amax
-        for q in range(N_META):
-            out[p, q] = meta[p, q]
-        for q in range(ntp):
-            out[p, N_META + 7 + q] = coefs[p, q]
-    return R, out, srows
-
-
 def legendre_transform(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Gauss-Legendre nodes/weights on [-1, 1] and the matrix T with coef = T @ values (exact interpolation)."""
     t, w = np.polynomial.legendre.leggauss(n)
@@ -642,4 +397,4 @@ def legendre_transform(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return t, w, np.ascontiguousarray(T)
 
 
-__all__ = ["mkp_core", "mkp_wheel", "legendre_transform", "GAUSS", "N_META"]
+__all__ = ["mkp_core", "legendre_transform", "GAUSS", "N_META"]

@@ -3,7 +3,7 @@
 A named model is an ``MkpModel``: its name, whether x_d(y) is used (MKP-YAW) or 0 (MKP), and the
 defaults of its R(y) rule (``radius``) and secondary-patch rule (``secondary``).  The mathematics
 (Sun et al. 2020, Eqs. (23)-(35); docs/model-notes.md) runs in one compiled call: ``mkp_core.mkp_core``
-on a main axis (``solve_axis``), ``mkp_core.mkp_wheel`` on a wheel geometry (``solve_wheel``, the hot
+on a main axis (``solve_axis``), ``mkp_wheel.mkp_wheel`` on a wheel geometry (``solve_wheel``, the hot
 path: R(y), secondary levels, patches, kernel and contact points without Python in between).  The
 numpy oracle the tests hold this to is ``models.reference``.  Units: mm, N, MPa, rad.
 """
@@ -21,6 +21,8 @@ from ..geometry.protocol import WheelGeometryLike
 from ..materials import STEEL, MaterialPair
 from ..results import ContactStatus, PatchResult, WheelContactResult
 from . import mkp_core as C
+from . import mkp_levels as L
+from .mkp_wheel import mkp_wheel
 from .basins import basins_below
 from .patches import half_length, xd_at
 from .wheel import (RADIUS_H_MM, RADIUS_RULES, ModelOptionError, assembled_result, checked_approach,
@@ -53,7 +55,7 @@ class MkpModel:
         Default secondary-patch rule: "paper" (every interval f < eps*delta, Eq. (23)), "coupled" or
         "local" (docs/model-notes.md, decision 10).
     residual_level : bool
-        Default of the residual-level rule (``mkp_core.mkp_solve``; docs/model-notes.md, decision 11):
+        Default of the residual-level rule (``mkp_levels.mkp_solve``; docs/model-notes.md, decision 11):
         False for the published models.
     """
 
@@ -155,12 +157,12 @@ def solve_axis(model: MkpModel, axis: MainAxis, approach_mm: float, material: Ma
         lev = _levels_local(axis, delta, s.eps)
     elif s.secondary == "coupled":
         bas = basins_below(axis.f_mm, delta, COUPLED_PROMINENCE_MM, s.eps * delta, s.merge_mm / axis.dy_mm)
-        lev = np.zeros(0) if bas.shape[0] <= 1 else C.coupled_levels(
+        lev = np.zeros(0) if bas.shape[0] <= 1 else L.coupled_levels(
             axis.y_mm, axis.xd_mm, axis.f_mm, axis.R_mm, delta, s.eps, s.clip, s.correction, model.yaw_axis,
             s.xd_scaled, s.strip_mm, s.min_strips, s.max_strips, s.order, tr[0], tr[1], tr[2], Es, *C.GAUSS, bas)
     else:
         lev = np.zeros(0)
-    meta, strips, _, coefs = C.mkp_solve(axis.y_mm, axis.xd_mm, axis.f_mm, axis.R_mm, delta, s.eps, s.residual,
+    meta, strips, _, coefs = L.mkp_solve(axis.y_mm, axis.xd_mm, axis.f_mm, axis.R_mm, delta, s.eps, s.residual,
                                          s.clip, s.correction, model.yaw_axis, s.xd_scaled, s.strip_mm, s.min_strips,
                                          s.max_strips, s.coupled, s.order, tr[0], tr[1], tr[2], Es, *C.GAUSS, lev)
     if meta.shape[0] == 0:
@@ -201,7 +203,7 @@ def solve_wheel(model: MkpModel, geom: WheelGeometryLike, approach_mm: float, ma
 
     R(y) by the ``radius`` rule (``wheel.prepared_axis``), then ``solve_axis``, then the contact point,
     angle, rolling radius and flange flag of each patch from the geometry; for the rules "gap3d" and
-    "normal" with secondary "paper" or "coupled" all of it in one compiled call (``mkp_core.mkp_wheel``,
+    "normal" with secondary "paper" or "coupled" all of it in one compiled call (``mkp_wheel.mkp_wheel``,
     the same numbers; ``test_hot_path_equals_general_path``).
 
     Parameters
@@ -309,12 +311,12 @@ def _legendre(n: int) -> tuple:
 
 def _solve_hot(model: MkpModel, geom: WheelGeometryLike, ad: np.ndarray, delta: float, material: MaterialPair,
                radius: str, s: _Settings) -> WheelContactResult:
-    """The wheel-level hot path: ``mkp_core.mkp_wheel`` on the geometry's axis table ``ad`` and a thin
+    """The wheel-level hot path: ``mkp_wheel.mkp_wheel`` on the geometry's axis table ``ad`` and a thin
     Python result (secondary "paper" or "coupled", radius "gap3d" or "normal")."""
     tr = _legendre(s.n_targets)
     Es = material.E_star_MPa
     th = geom.theta_c_rad
-    R, out, srows = C.mkp_wheel(
+    R, out, srows = mkp_wheel(
         ad, 1.0 / math.cos(th), delta, s.eps, s.residual, s.clip, s.correction, model.yaw_axis, s.xd_scaled, s.strip_mm,
         s.min_strips, s.max_strips, s.coupled, s.order, tr[0], tr[1], tr[2], Es, *C.GAUSS,
         RADIUS_H_MM if radius == "gap3d" else 0.0, geom.mirror, geom.sign, th,

@@ -15,7 +15,7 @@ in docs/model-notes.md.  The published model is ``mkp_yaw``; this one differs in
   rule on one main axis (``contact.ZONE_REGION_MODELS``, docs/model-notes.md "Accuracy sweeps");
 * the residual-level rule (``residual_level=True``, decision 11): where the patches of one basin leave the
   surfaces overlapping outside them by more than 0.05 delta (their own MKP displacement measured a quarter
-  along each tail, ``mkp_core.mkp_solve``), the eps*delta level of Eq. (23) is raised by eps times that
+  along each tail, ``mkp_levels.mkp_solve``), the eps*delta level of Eq. (23) is raised by eps times that
   excess; the flat tread-to-flange transitions no longer lose 5-9 % of the force.
 
 Everything else (Eqs. (23)-(35), the correction (A1)-(A5), the clip, the kernel) is the published

@@ -1,7 +1,7 @@
 """The numpy reference oracle of MKP / MKP-YAW (Sun et al. 2020, Eqs. (23)-(35)): the published
 model's mathematics written plainly with numpy, for the tests only.
 
-The production path is compiled (``mkp_core.mkp_core`` / ``mkp_core.mkp_wheel`` through
+The production path is compiled (``mkp_core.mkp_core`` / ``mkp_wheel.mkp_wheel`` through
 ``mkp_solver``); this module re-derives the same numbers step by step (patches of Eq. (23), a(y) of
 Eqs. (24)-(25) with (A1)-(A5), the kernel I(y) of Eqs. (32), (35) at Gauss-Legendre targets or at every
 strip centre (``n_targets=0``, the midpoint rule), p(x, y) of Eq. (33), N of Eqs. (34)-(35)), so that

@@ -1,0 +1,168 @@
+"""The virtual-penetration levels of the MKP patches beyond the paper's one level eps*delta (Eq. (23)), in numba:
+the coupled secondary rule for several basins of the gap (``coupled_levels``, docs/model-notes.md decision 10),
+the residual-level rule for one basin (``residual_interpenetration``, decision 11) and ``mkp_solve`` =
+``mkp_core.mkp_core`` with the latter.  Both measure the displacement the patches' own MKP pressure causes
+(``strip_weights``, Eqs. (32)-(33)).  Units: mm, N, MPa.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from ..geometry.locus import FASTMATH
+from .kernel import strip_displacement, strip_integral
+from .mkp_core import M_S0, M_S1, M_YL, M_YM, M_YR, _interp_u, _legval, mkp_core, run_ends
+
+
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
+def strip_weights(meta: np.ndarray, strips: np.ndarray, coefs: np.ndarray, y: np.ndarray, f: np.ndarray,
+                  delta: float) -> np.ndarray:
+    """Per strip of a solution of ``mkp_core`` the weight w_j = (delta - f(eta_j)) / I(eta_j) (dimensionless,
+    I from the patch's Legendre series) with which ``strip_displacement`` gives the displacement (mm) its
+    pressure causes: u = sum_j w_j S_j (Eq. (32)-(33), E* cancels); 0 where I <= 0 or delta <= f."""
+    y0 = y[0]
+    idy = 1.0 / (y[1] - y[0])
+    w = np.zeros(strips.shape[0])
+    for k in range(meta.shape[0]):
+        yl = meta[k, M_YL]
+        yr = meta[k, M_YR]
+        for j in range(int(meta[k, M_S0]), int(meta[k, M_S1])):
+            eta = strips[j, 2]
+            t = (2.0 * eta - (yl + yr)) / (yr - yl)
+            if t < -1.0:
+                t = -1.0
+            elif t > 1.0:
+                t = 1.0
+            I = _legval(coefs[k], t)
+            dwr = delta - _interp_u(y0, idy, f, eta)
+            if I > 0.0 and dwr > 0.0:
+                w[j] = dwr / I
+    return w
+
+
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
+def coupled_levels(y, xd, f, R, delta, eps, clip, correction, yaw, xd_scaled, strip_mm, min_strips, max_strips,
+                   order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, bas):
+    """Per-point levels of secondary="coupled" for the basins ``bas`` (>= 2 rows of ``basins_below``):
+    docs/model-notes.md decision 10 (pass 1 = the primary basin alone with eps*delta, then
+    level f_o + eps (delta - u_p - f_o) on every other basin; empty array when pass 1 has no patch)."""
+    n = y.shape[0]
+    kprim = 0
+    for k in range(bas.shape[0]):
+        if f[bas[k, 2]] < f[bas[kprim, 2]]:
+            kprim = k
+    lev = np.full(n, -np.inf)
+    for i in range(bas[kprim, 0], bas[kprim, 1]):
+        lev[i] = eps * delta
+    meta, strips, targets, coefs = mkp_core(y, xd, f, R, delta, eps, clip, correction, yaw, xd_scaled, strip_mm,
+                                            min_strips, max_strips, True, order, gl_t, gl_w, leg_T, E_star,
+                                            t8, w8, t5, w5, t3, w3, lev)
+    if meta.shape[0] == 0:
+        return np.zeros(0)
+    lo = np.ascontiguousarray(strips[:, 0])
+    hi = np.ascontiguousarray(strips[:, 1])
+    a = np.ascontiguousarray(strips[:, 3])
+    xs = np.ascontiguousarray(strips[:, 4])
+    w = strip_weights(meta, strips, coefs, y, f, delta)
+    for k in range(bas.shape[0]):
+        if k == kprim:
+            continue
+        im = bas[k, 2]
+        xo = xd[im] if yaw else 0.0
+        u_p = strip_displacement(lo, hi, a, xs, w, y[im], xo, order, t8, w8, t5, w5, t3, w3)
+        d_i = delta - u_p
+        fo = f[im]
+        if d_i > fo:
+            for i in range(bas[k, 0], bas[k, 1]):
+                lev[i] = fo + eps * (d_i - fo)
+    return lev
+
+
+#: where the residual interpenetration of the residual-level rule is evaluated (``residual_interpenetration``):
+#: fractions of each interval from a patch's edge outward; one point per side (decision 11: 0.2, 0.4, 0.6, 0.8
+#: and 0.2, 0.5 gave the same sweeps within 0.4 points of P(|e_N| <= 5 %) at 2.6 and 1.5 times its cost)
+RESIDUAL_AT = (0.25,)
+#: the residual-level rule's tolerance (fraction of delta): smaller overlaps leave the patches as they are; about
+#: the model's own displacement error inside a patch (u + f - delta up to +-0.044 delta at S1002 Y = 1.5 mm;
+#: decision 11: 0 / 0.025 / 0.05 measured on the full sweeps)
+RESIDUAL_TOLERANCE = 0.05
+
+
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
+def residual_interpenetration(y: np.ndarray, xd: np.ndarray, f: np.ndarray, delta: float, meta: np.ndarray,
+                              strips: np.ndarray, coefs: np.ndarray, yaw: bool, order: int, t8, w8, t5, w5, t3,
+                              w3, tol: float) -> float:
+    """The largest residual interpenetration r = delta - f(y) - u(y) (mm) outside the patches of a
+    ``mkp_core`` solution (patches in ascending y) less ``tol`` (mm): u is the displacement their MKP pressure
+    causes at (x_d(y), y) (``strip_weights``, ``strip_displacement``), sampled at the fractions RESIDUAL_AT
+    of every interval between neighbouring patches and between the outer edges and the ends of the run of
+    f < delta around the outer patches' minima; -inf when no interval is left.  r > 0: the surfaces still
+    overlap there after the patches' deformation (docs/model-notes.md, decision 11).  Exact where the result
+    is > 0; a point whose partial sum already shows r <= max(tol, the largest r so far) is left there (the
+    result is then <= 0 or another point's)."""
+    n = y.shape[0]
+    y0 = y[0]
+    idy = 1.0 / (y[1] - y[0])
+    npch = meta.shape[0]
+    k0 = min(max(int(round((meta[0, M_YM] - y0) * idy)), 0), n - 1)
+    k1 = min(max(int(round((meta[npch - 1, M_YM] - y0) * idy)), 0), n - 1)
+    ends_l, ends_r = run_ends(y, f, k0, delta)
+    if k1 != k0:
+        ends_r = run_ends(y, f, k1, delta)[1]
+    best = -np.inf
+    w = np.zeros(0)
+    for g in range(npch + 1):
+        e = meta[0, M_YL] if g == 0 else meta[g - 1, M_YR]     # from the patch edge ...
+        d = ends_l if g == 0 else (ends_r if g == npch else meta[g, M_YL])    # ... outward
+        if not (d < e if g == 0 else d > e):
+            continue
+        if w.shape[0] == 0:
+            w = strip_weights(meta, strips, coefs, y, f, delta)
+        ns = strips.shape[0]
+        for t in RESIDUAL_AT:
+            q = e + (d - e) * t
+            xq = _interp_u(y0, idy, xd, q) if yaw else 0.0
+            # u summed from the nearest strip inward; every term is >= 0, so delta - f - (partial u) bounds r
+            # from above: once it is below max(best, tol) the point cannot matter and the sum stops
+            r = delta - _interp_u(y0, idy, f, q)
+            stop = max(best, tol)
+            for m in range(ns):
+                j = ns - 1 - m if g == npch else m
+                if w[j] != 0.0:
+                    r -= w[j] * strip_integral(strips[j, 3], strips[j, 4] - xq, strips[j, 0] - q, strips[j, 1] - q,
+                                               order, t8, w8, t5, w5, t3, w3)
+                    if r <= stop:
+                        break
+            if r > best:
+                best = r
+    return best - tol
+
+
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
+def mkp_solve(y: np.ndarray, xd: np.ndarray, f: np.ndarray, R: np.ndarray, delta: float, eps: float,
+              residual: float, clip: bool, correction: bool, yaw: bool, xd_scaled: bool, strip_mm: float,
+              min_strips: int, max_strips: int, coupled: bool, order: int, gl_t: np.ndarray, gl_w: np.ndarray,
+              leg_T: np.ndarray, E_star: float, t8, w8, t5, w5, t3, w3, lev: np.ndarray):
+    """``mkp_core`` with the residual-level rule (decision 11 of docs/model-notes.md; an extension of the
+    paper, ``residual`` = its gain, 0 = off = the paper): when the patches lie at the uniform level eps*delta
+    (one basin; ``coupled_levels``' per-basin levels stay as they are) and their pressure leaves the
+    surfaces overlapping outside them by more than RESIDUAL_TOLERANCE delta (``residual_interpenetration``:
+    the excess r, mm), they are solved again at the level eps (delta + residual r) (eps capped at 1): the
+    virtual penetration is raised by eps times the overlap the patches' deformation does not relieve.  Same
+    returns as ``mkp_core``."""
+    meta, strips, targets, coefs = mkp_core(y, xd, f, R, delta, eps, clip, correction, yaw, xd_scaled, strip_mm,
+                                            min_strips, max_strips, coupled, order, gl_t, gl_w, leg_T, E_star,
+                                            t8, w8, t5, w5, t3, w3, lev)
+    if residual > 0.0 and lev.shape[0] == 0 and meta.shape[0] > 0:
+        r = residual_interpenetration(y, xd, f, delta, meta, strips, coefs, yaw, order, t8, w8, t5, w5, t3, w3,
+                                      RESIDUAL_TOLERANCE * delta)
+        if r > 0.0:
+            e2 = min(eps * (1.0 + residual * r / delta), 1.0)
+            meta, strips, targets, coefs = mkp_core(y, xd, f, R, delta, e2, clip, correction, yaw, xd_scaled,
+                                                    strip_mm, min_strips, max_strips, coupled, order, gl_t, gl_w,
+                                                    leg_T, E_star, t8, w8, t5, w5, t3, w3, lev)
+    return meta, strips, targets, coefs
+
+
+__all__ = ["coupled_levels", "mkp_solve", "residual_interpenetration", "strip_weights", "RESIDUAL_AT",
+           "RESIDUAL_TOLERANCE"]
