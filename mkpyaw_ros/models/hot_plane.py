@@ -13,9 +13,9 @@ from numba import njit
 from ..geometry.locus import _normal_angle
 from ..geometry.table_kernel import curvature_at
 from ..results import ContactStatus
-from .basins import basins_below, runs_below
+from .basins import runs_below
 from .mkp_core import M_AREA, M_GAMMA, M_N, M_PMAX, M_S0, M_S1, M_YL, M_YM, M_YPM, M_YR, radius_sample_indices
-from .mkp_levels import coupled_levels, mkp_solve
+from .mkp_levels import mkp_solve_rules
 
 FALLBACK = -1
 MAX_PATCHES = 16
@@ -105,15 +105,10 @@ def solve_plane(crop, n, delta, ct, st_out, sg, xO, yO, zO, mins, nmin, flange_a
             rho = swr / sw
             for i in range(i0, i1 + 1):
                 R[i] = R[i] / rho
-    lev = np.zeros(0)
-    if prominence > 0.0:
-        bas = basins_below(f, delta, prominence, eps * delta, merge_mm / (dy_merge if dy_merge > 0.0 else y[1] - y[0]))
-        if bas.shape[0] > 1:
-            lev = coupled_levels(y, xd, f, R, delta, eps, clip, correction, yaw, xd_scaled, strip_mm, min_strips,
-                                 max_strips, order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, bas)
-    meta, strips, targets, coefs = mkp_solve(y, xd, f, R, delta, eps, residual, clip, correction, yaw, xd_scaled,
-                                             strip_mm, min_strips, max_strips, coupled, order, gl_t, gl_w, leg_T,
-                                             E_star, t8, w8, t5, w5, t3, w3, lev)
+    meta, strips, targets, coefs = mkp_solve_rules(y, xd, f, R, delta, eps, residual, clip, correction, yaw,
+                                                   xd_scaled, strip_mm, min_strips, max_strips, coupled, order, gl_t,
+                                                   gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, prominence,
+                                                   merge_mm / (dy_merge if dy_merge > 0.0 else y[1] - y[0]))
     npch = meta.shape[0]
     if p0 + npch > MAX_PATCHES:
         return FALLBACK

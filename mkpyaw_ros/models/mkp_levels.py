@@ -10,6 +10,7 @@ import numpy as np
 from numba import njit
 
 from ..geometry.locus import FASTMATH
+from .basins import basins_below
 from .kernel import strip_displacement, strip_integral
 from .mkp_core import M_S0, M_S1, M_YL, M_YM, M_YR, _interp_u, _legval, mkp_core, run_ends
 
@@ -164,5 +165,24 @@ def mkp_solve(y: np.ndarray, xd: np.ndarray, f: np.ndarray, R: np.ndarray, delta
     return meta, strips, targets, coefs
 
 
-__all__ = ["coupled_levels", "mkp_solve", "residual_interpenetration", "strip_weights", "RESIDUAL_AT",
-           "RESIDUAL_TOLERANCE"]
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
+def mkp_solve_rules(y: np.ndarray, xd: np.ndarray, f: np.ndarray, R: np.ndarray, delta: float, eps: float,
+                    residual: float, clip: bool, correction: bool, yaw: bool, xd_scaled: bool, strip_mm: float,
+                    min_strips: int, max_strips: int, coupled: bool, order: int, gl_t: np.ndarray,
+                    gl_w: np.ndarray, leg_T: np.ndarray, E_star: float, t8, w8, t5, w5, t3, w3, prominence: float,
+                    merge_steps: float):
+    """``mkp_solve`` after the levels of secondary="coupled" when prominence > 0 (mm; ``basins_below`` with
+    minima closer than ``merge_steps`` grid steps and a barrier below eps*delta merged, then ``coupled_levels``
+    for two basins or more); prominence 0: the paper's one level.  Same returns as ``mkp_core``."""
+    lev = np.zeros(0)
+    if prominence > 0.0:   # secondary="coupled" (decision 10)
+        bas = basins_below(f, delta, prominence, eps * delta, merge_steps)
+        if bas.shape[0] > 1:
+            lev = coupled_levels(y, xd, f, R, delta, eps, clip, correction, yaw, xd_scaled, strip_mm, min_strips,
+                                 max_strips, order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, bas)
+    return mkp_solve(y, xd, f, R, delta, eps, residual, clip, correction, yaw, xd_scaled, strip_mm, min_strips,
+                     max_strips, coupled, order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, lev)
+
+
+__all__ = ["coupled_levels", "mkp_solve", "mkp_solve_rules", "residual_interpenetration", "strip_weights",
+           "RESIDUAL_AT", "RESIDUAL_TOLERANCE"]

@@ -10,9 +10,8 @@ import numpy as np
 from numba import njit
 
 from ..geometry.locus import FASTMATH, _normal_angle
-from .basins import basins_below
 from .mkp_core import M_GAMMA, M_S0, M_S1, M_YM, M_YPM, N_META, _interp_u, gap_radius_scale
-from .mkp_levels import coupled_levels, mkp_solve
+from .mkp_levels import mkp_solve_rules
 
 
 # rows of the per-strip output of mkp_wheel and columns of its per-patch point output
@@ -43,15 +42,10 @@ def mkp_wheel(ax, inv_cos, delta, eps, residual, clip, correction, yaw, xd_scale
     if h_mm > 0.0:
         gap_radius_scale(y, xd, f, R, ax[3] * inv_cos, delta, h_mm, mirror, xO, yO, dzO, theta_k, Y, Zc, phi, psi,
                          w0, wstep, Rv, Dv, r0, rstep, rz, axis_y, axis_yw)
-    lev = np.zeros(0)
-    if prominence > 0.0:   # secondary="coupled" (decision 10)
-        bas = basins_below(f, delta, prominence, eps * delta, merge_mm / (y[1] - y[0]))
-        if bas.shape[0] > 1:
-            lev = coupled_levels(y, xd, f, R, delta, eps, clip, correction, yaw, xd_scaled, strip_mm, min_strips,
-                                 max_strips, order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, bas)
-    meta, strips, targets, coefs = mkp_solve(y, xd, f, R, delta, eps, residual, clip, correction, yaw, xd_scaled,
-                                             strip_mm, min_strips, max_strips, coupled, order, gl_t, gl_w, leg_T,
-                                             E_star, t8, w8, t5, w5, t3, w3, lev)
+    meta, strips, targets, coefs = mkp_solve_rules(y, xd, f, R, delta, eps, residual, clip, correction, yaw,
+                                                   xd_scaled, strip_mm, min_strips, max_strips, coupled, order, gl_t,
+                                                   gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, prominence,
+                                                   merge_mm / (y[1] - y[0]))
     ns = strips.shape[0]
     npch = meta.shape[0]
     ntp = coefs.shape[1]
