@@ -1,6 +1,7 @@
 """CONTACT's patch rule (geometry.patch_rule, kvm.subpatch, kvm.wheelrail.solve_patch; docs/kvm.md,
 "CONTACT's patch rule"): the exact gap along a turned normal, the reduced interaction of sub-patches,
-continuity across D_COMB, D_SEP and D_TURN, the reference angles against CONTACT's own.
+the thresholds D_COMB, D_SEP and D_TURN (box distance for combining, chord for turning), the reference
+angles against CONTACT's own.
 """
 import math
 
@@ -98,38 +99,70 @@ def _total(planes):
     return n, v
 
 
-def test_forces_do_not_jump_at_the_rule_thresholds(mbench):
-    # P2R Y = 6.44518: two zones d = 4.16 mm apart (root 0.47, flank 1.22 rad).  Each threshold is moved
-    # across d (d -+ 1e-3 mm); CONTACT's blending makes the forces continuous there (measured differences of
-    # the normal / vertical sums: D_COMB 0.0015 / 0.0015 %, D_SEP 0.064 / 0.063 %, D_TURN 0.000 / 0.006 %),
-    # where an abrupt switch would jump: separate patches at their own angles carry 55.1 kN, at the
-    # combined angle 57.8 kN (4.8 %).
+def test_thresholds_blend_except_at_d_sep_across_an_x_gap(mbench):
+    # P2R Y = 6.44518: root (0.47 rad) and flank (1.22 rad) zones whose x ranges do not overlap (yaw 0.02:
+    # the flank zone leads), so their boxes are farther apart (5.79 mm) than their lateral chord (4.21 mm).
+    # Combination counts the boxes' distance, turning the chord (CONTACT: cpatch_distance,
+    # turn_cpatch_refangle).  Moving D_COMB across the box distance or D_TURN across the chord changes the
+    # forces by the solver's tolerance (the sub-patch factor is 1 at D_COMB, the turn 0 at D_TURN).  At
+    # D_SEP the combined patch (factor -> 0, the combined angle) meets separate patches that are NOT turned
+    # (their chord is below D_SEP): CONTACT's rule jumps there, measured +4.8 % normal, +15.7 % vertical.
     g = pose(mbench, 6.44518, 0.02)
     zones = patch_rule._zones(g, g.approach_mm)
     assert len(zones) == 2
-    d = patch_rule._distance(zones[0], zones[1])
-    assert 4.0 < d < 4.4
+    chord = patch_rule._distance(zones[0], zones[1])
+    box = patch_rule._box_distance(patch_rule._box(zones[0]), patch_rule._box(zones[1]))
+    assert 4.0 < chord < 4.4 and 5.6 < box < 6.0
     e = 1e-3
-    cases = {"D_COMB": [dict(d_comb_mm=d + s) for s in (e, -e)],
-             "D_SEP": [dict(d_comb_mm=1.0, d_sep_mm=d + s, d_turn_mm=9.0) for s in (e, -e)],
-             "D_TURN": [dict(d_comb_mm=1.0, d_sep_mm=2.0, d_turn_mm=d + s) for s in (e, -e)]}
+    cases = {"D_COMB": [dict(d_comb_mm=box + s) for s in (e, -e)],
+             "D_TURN": [dict(d_comb_mm=1.0, d_sep_mm=2.0, d_turn_mm=chord + s) for s in (e, -e)],
+             "D_SEP": [dict(d_comb_mm=1.0, d_sep_mm=box + s, d_turn_mm=12.0) for s in (e, -e)]}
     for name, (a, b) in cases.items():
         pa, pb = patch_rule.contact_patches(g, **a), patch_rule.contact_patches(g, **b)
+        (na, va), (nb, vb) = _total(pa), _total(pb)
         if name == "D_SEP":
             assert (len(pa), len(pb)) == (1, 2)      # combined just below D_SEP, separate just beyond
-        (na, va), (nb, vb) = _total(pa), _total(pb)
-        assert nb == pytest.approx(na, rel=2e-3), name
-        assert vb == pytest.approx(va, rel=2e-3), name
+            assert [p.theta_c_rad for p in pb] == pytest.approx([z.angle for z in zones], abs=1e-12)   # unturned
+            assert na / nb - 1 == pytest.approx(0.048, abs=0.01)
+            assert va / vb - 1 == pytest.approx(0.157, abs=0.02)
+        else:
+            assert nb == pytest.approx(na, rel=2e-3), name
+            assert vb == pytest.approx(va, rel=2e-3), name
     with pytest.raises(ValueError, match="D_COMB <= D_SEP <= D_TURN"):
         patch_rule.contact_patches(g, d_comb_mm=9.0)
 
 
+def test_box_distance_counts_the_x_gap_and_every_pair_combines():
+    # cpatch_distance: gaps of the x and y intervals, z at the facing y edges; 0 for overlapping intervals
+    b = patch_rule._box_distance
+    assert b((0, 1, 0, 1, 0, 0), (4, 5, 4, 5, 3, 3)) == pytest.approx(math.sqrt(9 + 9 + 9))
+    assert b((0, 10, 0, 1, 0, 0), (4, 5, 4, 5, 3, 3)) == pytest.approx(math.sqrt(9 + 9))   # x overlap
+    assert b((0, 1, 0, 10, 0, 0), (4, 5, 4, 5, 3, 3)) == pytest.approx(3.0)               # y overlap: no z
+
+    def zone(y0, y1, x0, x1, angle):
+        return patch_rule._Zone(y_sta=y0, z_sta=0.0, y_end=y1, z_end=0.0, x_sta=x0, x_end=x1, totgap=1.0,
+                                x_w=(x0 + x1) / 2, y_w=(y0 + y1) / 2, angle=angle, pen_max=0.05)
+
+    # zones sorted field side first; the outer two are 3 mm apart in y and overlap in x, the middle one is
+    # 1 mm from each laterally but 20 mm away along x: CONTACT combines the non-neighbours, not the middle
+    zs = [zone(10, 12, 0, 5, 0.1), zone(8, 9, 25, 30, 0.5), zone(5, 7, 0, 5, 0.3)]
+    out = patch_rule._combine(zs, 4.0, 8.0)
+    assert len(out) == 2
+    assert (out[0].y_sta, out[0].y_end) == (5, 12) and out[0].angle == pytest.approx(0.2)
+    assert out[0].boxes == []                       # 3 mm <= D_COMB: one body
+    # between D_COMB and D_SEP: sub-patches, each pair's factor from its boxes' distance
+    zs = [zone(10, 12, 0, 5, 0.1), zone(4, 5, 0, 5, 0.3)]
+    (one,) = patch_rule._combine(zs, 4.0, 8.0)
+    assert len(one.boxes) == 2
+
+
 def test_lateral_sweep_through_the_two_point_transition_is_continuous(mbench):
     # Y 6.40 ... 6.50 mm, step 0.005, yaw 0.02, 0.08 mm below first touch: the flank zone appears (6.41),
-    # root and flank combine (distance 4.1-7.6 mm) and the root zone vanishes (6.48).  The force moves by
-    # tens of kN over the transition, continuously: the largest change per 0.005 mm step is measured
-    # 8.3 kN (6.445-6.450, just after the 53.9 kN peak; CONTACT falls 15.7 kN per 0.01 mm there), no step
-    # exceeds 0.54 of the bound below.
+    # root and flank are combined from 6.43 to 6.455 (their boxes within D_SEP) and separate again to 6.475,
+    # and the root zone vanishes (6.48).  The force moves by tens of kN over the transition, without an
+    # isolated jump (the switches at D_SEP included): the largest change per 0.005 mm step is measured
+    # 8.8 kN (6.455-6.460, after the 54.6 kN peak; CONTACT falls 15.7 kN per 0.01 mm there), no step
+    # exceeds 0.64 of the bound below.
     ys = np.arange(6.40, 6.5001, 0.005)
     n = np.array([contact.solve_wheel(pose(mbench, Y, 0.02), "kvm").normal_force_N for Y in ys])
     steps = np.abs(np.diff(n))
@@ -161,11 +194,13 @@ def test_reference_angles_and_points_are_contacts(mbench):
 
 
 def test_plane_rule_option(mbench):
-    g = pose(mbench, 6.42518, 0.02)
+    g = pose(mbench, 6.43518, 0.02)
     c = contact.solve_wheel(g, "kvm")
     s = contact.solve_wheel(g, "kvm", plane_rule="surface")
-    assert len(c.patches) == 1 and len(s.patches) == 2       # combined (d = 5.1 mm) vs each surface's plane
-    assert c.regions[0].region_geometry.subpatch_factor == pytest.approx([((8 - 5.054) / 4) ** 0.8], abs=2e-3)
+    assert len(c.patches) == 1 and len(s.patches) == 2       # combined (boxes 6.97 mm apart) vs each surface's plane
+    f = ((8 - 6.97) / 4) ** 0.8
+    F = np.array(c.regions[0].region_geometry.subpatch_factor)
+    assert F == pytest.approx(np.array([[1.0, f], [f, 1.0]]), abs=5e-3)
     with pytest.raises(ModelOptionError, match="plane_rule must be one of"):
         contact.solve_wheel(g, "kvm", plane_rule="wrong")
     with pytest.raises(ModelOptionError, match="KVM's"):

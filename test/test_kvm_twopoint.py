@@ -243,19 +243,19 @@ def test_single_patch_rows_agree_with_contact(mbench, reference):
 
 
 def test_two_point_transition_at_yaw_002_has_contacts_shape(mbench, reference):
-    # P2R_right (yaw 0.02, 0.08 mm below first touch): the flank zone appears at 6.41 mm, root (0.47 rad) and
-    # flank (1.22 rad) zones lie 4.1-7.6 mm apart, so CONTACT's rule solves them as ONE patch with reduced
-    # interaction between the sub-patches, and the root zone vanishes at 6.48.  CONTACT's own rows: one
-    # combined patch at 6.435-6.455 (ours too: reference angle within 0.0073 rad); separate patches at 6.425
-    # and 6.465-6.475 with the root angle unturned (its zones there would have to be > 12 mm apart; ours are
-    # 5.1, 6.2, 7.6 mm apart: docs/kvm.md, "CONTACT's patch rule").  Compared (README: the shape, not rows):
-    # where the total falls through the level halfway between the transition's peak and the flank-alone
-    # plateau, to the reference's own step (measured 6.45854 against CONTACT's 6.45867); the total on every row
-    # (measured -4.5 ... +1.6 %: -4.5 % at 6.455, where the total falls by 15 kN per 0.01 mm, i.e. a shift of
-    # ~1 um); the combined rows (area -1.7 ... +0.6 %; p_max -13.9, -3.1, -4.1 %: the sub-patch peak at 6.435);
-    # the flank-alone rows with the per-patch targets (force -1.3 ... -1.1 %, p_max -0.5 ... -0.3 %,
-    # area -1.1 ... -0.7 %).  Profiles: the MBench files interpolated (index.json "fit", as CONTACT's own
-    # MBench input, SMOOTH 0).
+    # P2R_right (yaw 0.02, 0.08 mm below first touch): the flank zone appears at 6.41 mm and the root zone
+    # vanishes at 6.48.  With yaw the flank zone leads the root's along x; CONTACT combines zones by the
+    # distance of their boxes, x included (cpatch_distance): 8.5 mm at 6.425 (separate), 7.0 / 5.8 / 7.4 mm
+    # at 6.435-6.455 (one patch with sub-patches), 9.4 / 12.3 mm at 6.465-6.475 (separate); the lateral chord
+    # (4.2-7.6 mm) is below D_SEP on every row, so no separate patch is turned.  Every row has CONTACT's
+    # patches (docs/kvm.md, "CONTACT's patch rule").  Compared (README: the shape, not rows): where the
+    # total falls through the level halfway between the transition's peak and the flank-alone plateau, to
+    # the reference's own step; the total on every row (measured -1.6 ... -0.05 %); every separate patch
+    # with the per-patch targets (force -3.0 ... +0.5 %, the -3.0 % on a 1.9 kN root patch; p_max
+    # -1.1 ... +0.4 %; area -2.9 ... +0.4 %, angles within 0.0003 rad); the combined patches (angle within
+    # 0.0034 rad, area -0.1 ... +2.4 %, p_max -9.7, -0.6, -1.8 %: at 6.435 CONTACT's flank column lies
+    # outside its sub-patch box, docs/kvm.md).  Profiles: the MBench files interpolated (index.json "fit",
+    # as CONTACT's own MBench input, SMOOTH 0).
     rows = sorted((Y, refs) for (st, Y, _), refs in reference.items() if st == "P2R_right")
     ys = [Y for Y, _ in rows]
     ours = {Y: solve_case(mbench, Y, 0.02, refs[0]["placement"]) for Y, refs in rows}
@@ -271,18 +271,16 @@ def test_two_point_transition_at_yaw_002_has_contacts_shape(mbench, reference):
     assert fall(n_ours) == pytest.approx(fall(n_ref), abs=min(np.diff(ys)))
     for (Y, refs), nr in zip(rows, n_ref):
         res = ours[Y]
-        assert res.normal_force_N == pytest.approx(nr, rel=0.05), Y
-        if len(refs) == 1 and abs(float(refs[0]["contact_angle_rad"])) < 1.0:      # CONTACT's combined patch
-            (p,), (r,) = res.patches, refs
-            assert abs(p.contact_angle_rad) == pytest.approx(abs(float(r["contact_angle_rad"])), abs=0.01), Y
-            assert p.area_mm2 == pytest.approx(float(r["area_mm2"]), rel=0.05), Y
-            assert p.max_pressure_MPa == pytest.approx(float(r["max_pressure_MPa"]), rel=0.15), Y
-        elif len(refs) == 1:                                                        # the flank alone
-            (p,), (r,) = res.patches, refs
-            assert abs(p.contact_angle_rad) == pytest.approx(abs(float(r["contact_angle_rad"])), abs=0.002), Y
+        assert res.normal_force_N == pytest.approx(nr, rel=0.02), Y
+        assert len(res.patches) == len(refs), Y
+        mine = sorted(res.patches, key=lambda p: abs(p.contact_angle_rad))
+        for p, r in zip(mine, sorted(refs, key=lambda r: abs(float(r["contact_angle_rad"])))):
+            combined = len(refs) == 1 and abs(float(r["contact_angle_rad"])) < 1.0
+            assert abs(p.contact_angle_rad) == pytest.approx(abs(float(r["contact_angle_rad"])),
+                                                             abs=0.005 if combined else 0.001), Y
             assert p.normal_force_N == pytest.approx(float(r["normal_force_N"]), rel=0.03), Y
-            assert p.max_pressure_MPa == pytest.approx(float(r["max_pressure_MPa"]), rel=0.05), Y
             assert p.area_mm2 == pytest.approx(float(r["area_mm2"]), rel=0.05), Y
+            assert p.max_pressure_MPa == pytest.approx(float(r["max_pressure_MPa"]), rel=0.12 if combined else 0.05), Y
 
 
 def test_combination_follows_the_distance_and_the_angle(mbench):

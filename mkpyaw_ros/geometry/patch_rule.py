@@ -12,21 +12,33 @@ open source and written anew:
 2. Weights: row i counts with the squared penetration integrated along x of the quadratic gap
    pen_i - x^2 / (2 R_i): w_i = (16/15) pen_i^2 sqrt(2 R_i pen_i).  A zone's reference point is the
    weighted mean of the rows' (x, y) (on the rail surface), its reference angle the weighted mean of the
-   rail surface inclination of its rows.
-3. Zones sorted from the field side toward the gauge; neighbours whose edges (rail-surface points)
-   are at most ``D_SEP_MM`` apart are one patch (weights, centre and angle combined by the weights); if
-   their distance d exceeds ``D_COMB_MM`` the patch keeps a sub-patch boundary halfway between them and
-   the elastic interaction between the sub-patches is multiplied by ((D_SEP - d) / (D_SEP - D_COMB))^0.8
-   (1 at D_COMB: one body; 0 at D_SEP: independent).
-4. Separate neighbours at D_SEP <= d <= ``D_TURN_MM`` have their angles turned toward their combined
-   angle by (D_TURN - d) / (D_TURN - D_SEP) (fully at D_SEP, where they are combined; not at D_TURN).
+   rail surface inclination of its rows.  (CONTACT's source writes the nominal radius for R_i; with it our
+   angles lie up to 0.0038 rad from the reference rows' on F2R, with each row's rolling radius 0.0015 rad:
+   decided by that test, docs/kvm.md.)
+3. Zones sorted from the field side toward the gauge (``sort_cpatches_yvalue``).  Every pair of patches
+   whose bounding boxes (x, y, z ranges) are at most ``D_COMB_MM`` apart is combined fully; then every
+   pair at most ``D_SEP_MM`` apart is combined keeping each part as a sub-patch (weights, centre and
+   angle combined by the weights; the distance is that of the growing combined box).  The box distance
+   counts the gap between the x ranges: with yaw a flank zone leads the tread's, so zones can be
+   separate although their lateral chord is short.  The elastic interaction between two sub-patches is
+   multiplied by ((D_SEP - d) / (D_SEP - D_COMB))^0.8 of their boxes' distance d (1 at D_COMB: one body;
+   0 at D_SEP: independent).  This is ``combine_cpatches`` / ``cpatch_distance`` of CONTACT's newer
+   source (copyright 2016-2026); the older one compared lateral neighbours by their chord only.  The
+   sub-patches split the patch's grid laterally, halfway between neighbouring parts (CONTACT labels the
+   elements by the parts' x-s boxes padded by 0.4 D_COMB; an element outside every box then deforms
+   nothing, itself included: docs/kvm.md).
+4. Separate neighbours whose lateral chord (the y-z distance of the facing edges) lies between D_SEP and
+   ``D_TURN_MM`` have their angles turned toward their combined angle by (D_TURN - d) / (D_TURN - D_SEP)
+   (``turn_cpatch_refangle``, a-priori angles).
 5. Each patch is solved in the plane through its reference point at its reference angle; the undeformed
    distance is the distance between the surfaces along that plane's normal (``normal_gap``), exact for
    any turn, with the wheel in the one rigid pose; the patch's approach is the largest interpenetration
    on its grid.
 
-Every step is continuous in the pose (a zone enters with zero weight; the interaction factor and the
-turn factor go to their limits at the thresholds), so forces do not jump at D_COMB, D_SEP or D_TURN.
+A zone enters with zero weight, the interaction factor is 1 at D_COMB and the turn 0 at D_TURN, so the
+forces are continuous there.  At D_SEP they are continuous only where the chord equals the box distance
+(overlapping x ranges): across an x gap the separate patches are not turned (their chord is below D_SEP)
+and the forces jump, as CONTACT's do (measured +4.8 % normal at P2R Y = 6.445, test_kvm_contact_rule).
 Kernel (right-hand) frame inside, output frame (``WheelGeometry.plane_to_track``) outside.  Units: mm, rad.
 """
 from __future__ import annotations
@@ -62,8 +74,7 @@ class _Zone:
     y_w: float
     angle: float
     pen_max: float
-    y_sep: list = field(default_factory=list)    # sub-patch boundaries (track y, kernel frame)
-    f_sep: list = field(default_factory=list)    # interaction factor across each boundary
+    boxes: list = field(default_factory=list)    # sub-patch boxes (_box of each part; [] : one body)
 
 
 @dataclass
@@ -260,34 +271,111 @@ def _distance(a: _Zone, b: _Zone) -> float:
     return math.hypot(a.y_sta - b.y_end, a.z_sta - b.z_end)
 
 
+def _box(z: _Zone) -> tuple:
+    """The zone's bounding box (x_sta, x_end, y_sta, y_end, z_sta, z_end), kernel frame (mm)."""
+    return (z.x_sta, z.x_end, z.y_sta, z.y_end, z.z_sta, z.z_end)
+
+
+def _box_distance(a: tuple, b: tuple) -> float:
+    """cpatch_distance: distance (mm) between two bounding boxes ``_box``: the gaps between their x
+    intervals and between their y intervals, and, when the y intervals are disjoint, the z difference of
+    the facing y edges (0 for overlapping intervals)."""
+    ax0, ax1, ay0, ay1, az0, az1 = a
+    bx0, bx1, by0, by1, bz0, bz1 = b
+    dx = ax0 - bx1 if ax0 > bx1 else (bx0 - ax1 if bx0 > ax1 else 0.0)
+    if ay0 > by1:
+        dy, dz = ay0 - by1, az0 - bz1
+    elif by0 > ay1:
+        dy, dz = by0 - ay1, bz0 - az1
+    else:
+        dy = dz = 0.0
+    return math.sqrt(dx * dx + dy * dy + dz * dz)
+
+
+def _absorb(a: _Zone, b: _Zone) -> None:
+    """Merge zone ``b`` into ``a``: union of the ranges, weights summed, centre and angle by the weights."""
+    if b.y_sta < a.y_sta:
+        a.y_sta, a.z_sta = b.y_sta, b.z_sta
+    if b.y_end > a.y_end:
+        a.y_end, a.z_end = b.y_end, b.z_end
+    a.x_sta, a.x_end = min(a.x_sta, b.x_sta), max(a.x_end, b.x_end)
+    tot = a.totgap + b.totgap
+    a.x_w = (a.x_w * a.totgap + b.x_w * b.totgap) / tot
+    a.y_w = (a.y_w * a.totgap + b.y_w * b.totgap) / tot
+    a.angle = (a.angle * a.totgap + b.angle * b.totgap) / tot
+    a.totgap = tot
+    a.pen_max = max(a.pen_max, b.pen_max)
+
+
 def _combine(zones: list[_Zone], d_comb: float, d_sep: float) -> list[_Zone]:
-    """combine_cpatches: neighbours at most d_sep apart become one patch (sub-patches beyond d_comb)."""
+    """combine_cpatches: every pair of patches (not only lateral neighbours) whose bounding boxes are at
+    most d_comb apart is combined fully (pass 1); then pairs at most d_sep apart are combined with each
+    part kept as a sub-patch (pass 2, its box in ``boxes``).  The distance is that of the growing
+    combined box (``_box_distance``, which counts the gap along x: with yaw, zones whose x ranges do not
+    overlap are farther apart than their lateral chord)."""
     out = list(zones)
-    i = 0
-    while i < len(out) - 1:
-        a, b = out[i], out[i + 1]
-        d = _distance(a, b)
-        if d > d_sep:
+    for full in (True, False):
+        i = 0
+        while i < len(out) - 1:
+            a = out[i]
+            if not full:
+                a.boxes = [_box(a)]
+            j = i + 1
+            while j < len(out):
+                b = out[j]
+                d = _box_distance(_box(a), _box(b))
+                if d > (d_comb if full else d_sep):
+                    j += 1
+                    continue
+                _absorb(a, b)
+                if not full:
+                    a.boxes.append(_box(b))
+                del out[j]
+            if len(a.boxes) < 2:
+                a.boxes = []
             i += 1
-            continue
-        if d > d_comb:
-            a.y_sep.append(0.5 * (b.y_end + a.y_sta))
-            a.f_sep.append(((d_sep - d) / (d_sep - d_comb)) ** 0.8)
-        a.y_sep.extend(b.y_sep)
-        a.f_sep.extend(b.f_sep)
-        if b.y_sta < a.y_sta:
-            a.y_sta, a.z_sta = b.y_sta, b.z_sta
-        if b.y_end > a.y_end:
-            a.y_end, a.z_end = b.y_end, b.z_end
-        a.x_sta, a.x_end = min(a.x_sta, b.x_sta), max(a.x_end, b.x_end)
-        tot = a.totgap + b.totgap
-        a.x_w = (a.x_w * a.totgap + b.x_w * b.totgap) / tot
-        a.y_w = (a.y_w * a.totgap + b.y_w * b.totgap) / tot
-        a.angle = (a.angle * a.totgap + b.angle * b.totgap) / tot
-        a.totgap = tot
-        a.pen_max = max(a.pen_max, b.pen_max)
-        del out[i + 1]
     return out
+
+
+def _subpatches(pp: "PatchPlane", z: _Zone, d_comb: float, d_sep: float,
+                sign: float) -> tuple[list[float], list[list[float]]]:
+    """Sub-patch boundaries (plane y, ascending) and interaction matrix of a combined patch: the parts'
+    boxes in lateral order, a boundary halfway between neighbours' facing edges; the factor between two
+    parts ((D_SEP - d) / (D_SEP - D_COMB))^0.8 of their boxes' distance d (0 beyond D_SEP, at most 1).
+    Parts whose lateral ranges overlap (x-separated only, not seen in a lateral split) count as one."""
+    if len(z.boxes) < 2:
+        return [], []
+    parts = []
+    for b in z.boxes:
+        lo = pp.track_to_plane_y(sign * b[2], b[4])
+        hi = pp.track_to_plane_y(sign * b[3], b[5])
+        parts.append([min(lo, hi), max(lo, hi), b])
+    parts.sort(key=lambda q: q[0])
+    merged = [parts[0]]
+    for q in parts[1:]:
+        m = merged[-1]
+        if q[0] <= m[1]:    # lateral overlap: one part
+            bm, bq = m[2], q[2]
+            lo_m = bm if bm[2] <= bq[2] else bq
+            hi_m = bm if bm[3] >= bq[3] else bq
+            m[2] = (min(bm[0], bq[0]), max(bm[1], bq[1]), lo_m[2], hi_m[3], lo_m[4], hi_m[5])
+            m[1] = max(m[1], q[1])
+        else:
+            merged.append(q)
+    if len(merged) < 2:
+        return [], []
+    ys = [0.5 * (merged[k][1] + merged[k + 1][0]) for k in range(len(merged) - 1)]
+    n = len(merged)
+    F = [[1.0] * n for _ in range(n)]
+    for i in range(n):
+        for j in range(i + 1, n):
+            d = _box_distance(merged[i][2], merged[j][2])
+            if d_sep > d_comb:
+                f = min(1.0, (max(0.0, d_sep - d) / (d_sep - d_comb)) ** 0.8)
+            else:
+                f = 1.0 if d <= d_comb else 0.0
+            F[i][j] = F[j][i] = f
+    return ys, F
 
 
 def _turn(zones: list[_Zone], d_sep: float, d_turn: float) -> None:
@@ -363,13 +451,7 @@ def contact_patches(w, approach_mm: Optional[float] = None, *, d_comb_mm: float 
                 else:
                     lim[1] = min(lim[1], s)
         pp.lateral_limits_mm = (lim[0], lim[1])
-        seps = []
-        for ys, fs in zip(z.y_sep, z.f_sep):
-            zs, _ = _rail_at(ys, r.y0_start_mm, r.step_mm, r.z_mm)
-            seps.append((pp.track_to_plane_y(sg * ys, float(zs)), fs))
-        seps.sort()
-        pp.subpatch_y_mm = [s for s, _ in seps]
-        pp.subpatch_factor = [f for _, f in seps]
+        pp.subpatch_y_mm, pp.subpatch_factor = _subpatches(pp, z, d_comb_mm, d_sep_mm, sg)
         pp.contact_points = [replace(c, y_plane_mm=pp.track_to_plane_y(c.track_mm[1], c.track_mm[2]))
                              for c in w.contact_points]
         out.append(pp)

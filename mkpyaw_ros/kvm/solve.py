@@ -70,7 +70,7 @@ class KVMResult:
     matvecs: int = 0
     h_mm: Optional[np.ndarray] = None       # undeformed distance z - delta, mm
     material: MaterialPair = STEEL
-    subpatch: tuple = ((), ())              # (boundaries y mm, interaction factors): kvm.subpatch
+    subpatch: tuple = ((), ())              # (boundaries y mm, interaction matrix F rows): kvm.subpatch
 
     @property
     def converged(self) -> bool:
@@ -85,7 +85,7 @@ class KVMResult:
         ys, fs = self.subpatch
         if len(ys):
             lab = np.searchsorted(np.asarray(ys, dtype=float), self.y_mm)
-            return self.h_mm + SubpatchOperator(op, lab, interaction_matrix(list(fs))).matvec(self.pressure_MPa)
+            return self.h_mm + SubpatchOperator(op, lab, interaction_matrix(fs)).matvec(self.pressure_MPa)
         return self.h_mm + op.matvec(self.pressure_MPa)
 
     def pressure_at(self, x_mm: np.ndarray, y_mm: np.ndarray) -> np.ndarray:
@@ -220,9 +220,12 @@ def solve(z_mm: Optional[np.ndarray] = None, dx_mm: float = 0.2, dy_mm: float = 
         approach: A >= 0 elementwise, so e >= h > 0 wherever h > 0).
     x0_mm, y0_mm : float
         Centre of element [0, 0], mm.
-    subpatch_y_mm, subpatch_factor : sequence of float
-        Sub-patch boundaries (lateral y, ascending, mm) and the factor multiplying the elastic interaction
-        across each (CONTACT's combined patch between D_COMB and D_SEP, ``kvm.subpatch``); empty: one body.
+    subpatch_y_mm : sequence of float
+        Sub-patch boundaries (lateral y, ascending, mm) of CONTACT's combined patch between D_COMB and
+        D_SEP; empty: one body.
+    subpatch_factor : sequence of float or (n, n) array_like
+        The factors multiplying the elastic interaction between the sub-patches: one per boundary
+        (neighbours only) or the full n x n matrix (``kvm.subpatch.interaction_matrix``).
 
     Returns
     -------
@@ -289,15 +292,17 @@ def solve(z_mm: Optional[np.ndarray] = None, dx_mm: float = 0.2, dy_mm: float = 
     zc = np.ascontiguousarray(z[i0:i1, j0:j1])
     el = dx_mm * dy_mm
     out: NormOutcome | CGOutcome
-    if len(subpatch_y_mm) != len(subpatch_factor):
-        raise ValueError("subpatch_y_mm and subpatch_factor need equal lengths")
+    F_sub = interaction_matrix(subpatch_factor)
+    if F_sub.shape[0] != len(subpatch_y_mm) + 1:
+        raise ValueError(f"{len(subpatch_y_mm)} sub-patch boundaries need {len(subpatch_y_mm)} neighbour factors "
+                         f"or a {len(subpatch_y_mm) + 1} x {len(subpatch_y_mm) + 1} matrix")
 
     def operator(nx_: int, ny_: int):
         base = influence_operator(nx_, ny_, dx_mm, dy_mm, material)
         if not len(subpatch_y_mm):
             return base
         lab = np.searchsorted(np.asarray(subpatch_y_mm, dtype=float), y[j0:j1])
-        return SubpatchOperator(base, lab, interaction_matrix(list(subpatch_factor)))
+        return SubpatchOperator(base, lab, F_sub)
 
     if method == "norm":
         if zc.size > MAX_DENSE_ELEMENTS:
@@ -315,7 +320,7 @@ def solve(z_mm: Optional[np.ndarray] = None, dx_mm: float = 0.2, dy_mm: float = 
     p[i0:i1, j0:j1] = out.p
     res = _assemble(p, z - out.approach_mm, x, y, dx_mm, dy_mm, out.approach_mm, out.iterations,
                     out.residual, matvecs, out.converged, method, material)
-    res.subpatch = (tuple(subpatch_y_mm), tuple(subpatch_factor))
+    res.subpatch = (tuple(subpatch_y_mm), tuple(map(tuple, F_sub)))
     return res
 
 

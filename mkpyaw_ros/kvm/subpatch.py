@@ -3,7 +3,8 @@
 CONTACT (``m_wr_solvecp.wr_setup_cp``, planform IPLAN = 4; ``normcg_matvec``) solves two interpenetration
 zones between D_COMB and D_SEP apart as one patch in one plane whose elements are split into sub-patches
 by lateral boundaries; the displacement caused in sub-patch i by the pressure of sub-patch j is
-multiplied by F_ij (1 on the diagonal, the combination factor between neighbours, 0 otherwise).  This
+multiplied by F_ij (1 on the diagonal; CONTACT's ``f_sep2``: the combination factor of the two sub-patches'
+boxes for every pair, ``geometry.patch_rule``).  This
 operator wraps an ``InfluenceOperator``: u = sum_ij F_ij M_i A (M_j p), one FFT product per sub-patch.
 """
 from __future__ import annotations
@@ -15,13 +16,39 @@ from .influence import InfluenceOperator
 __all__ = ["SubpatchOperator", "interaction_matrix"]
 
 
-def interaction_matrix(factors: list[float]) -> np.ndarray:
-    """F (n x n) for n = len(factors) + 1 sub-patches in lateral order: 1 on the diagonal, factors[k]
-    between sub-patches k and k + 1, 0 between sub-patches that are not neighbours."""
-    n = len(factors) + 1
-    F = np.eye(n)
-    for k, f in enumerate(factors):
-        F[k, k + 1] = F[k + 1, k] = float(f)
+def interaction_matrix(factors) -> np.ndarray:
+    """The interaction factors F (n x n) of n sub-patches in lateral order.
+
+    Parameters
+    ----------
+    factors : sequence of float, or (n, n) array_like
+        Either the n - 1 factors between lateral neighbours (sub-patches that are not neighbours do not
+        interact: CONTACT's former rule) or the full symmetric matrix with unit diagonal (CONTACT's
+        ``f_sep2``: every pair of sub-patches its own factor, from the distance of their boxes).
+
+    Returns
+    -------
+    ndarray
+        F, shape (n, n), entries in [0, 1].
+
+    Raises
+    ------
+    ValueError
+        For a matrix that is not square and symmetric with unit diagonal, or factors outside [0, 1].
+    """
+    a = np.asarray(factors, dtype=float)
+    if a.ndim == 2:
+        n = a.shape[0]
+        if a.shape != (n, n) or not np.allclose(a, a.T) or not np.allclose(np.diag(a), 1.0):
+            raise ValueError("a sub-patch interaction matrix must be square, symmetric, with unit diagonal")
+        F = a.copy()
+    else:
+        n = a.size + 1
+        F = np.eye(n)
+        for k, f in enumerate(a):
+            F[k, k + 1] = F[k + 1, k] = float(f)
+    if not (np.all(np.isfinite(F)) and F.min() >= 0.0 and F.max() <= 1.0):
+        raise ValueError(f"sub-patch interaction factors must lie in [0, 1], got {F.tolist()}")
     return F
 
 
