@@ -101,7 +101,7 @@ def _total(planes):
 
 def test_thresholds_blend_except_at_d_sep_across_an_x_gap(mbench):
     # P2R Y = 6.44518: root (0.47 rad) and flank (1.22 rad) zones whose x ranges do not overlap (yaw 0.02:
-    # the flank zone leads), so their boxes are farther apart (5.79 mm) than their lateral chord (4.21 mm).
+    # the flank zone leads), so their boxes are farther apart (5.9 mm) than their lateral chord (4.21 mm).
     # Combination counts the boxes' distance, turning the chord (CONTACT: cpatch_distance,
     # turn_cpatch_refangle).  Moving D_COMB across the box distance or D_TURN across the chord changes the
     # forces by the solver's tolerance (the sub-patch factor is 1 at D_COMB, the turn 0 at D_TURN).  At
@@ -112,7 +112,7 @@ def test_thresholds_blend_except_at_d_sep_across_an_x_gap(mbench):
     assert len(zones) == 2
     chord = patch_rule._distance(zones[0], zones[1])
     box = patch_rule._box_distance(patch_rule._box(zones[0]), patch_rule._box(zones[1]))
-    assert 4.0 < chord < 4.4 and 5.6 < box < 6.0
+    assert 4.0 < chord < 4.4 and 5.7 < box < 6.1
     e = 1e-3
     cases = {"D_COMB": [dict(d_comb_mm=box + s) for s in (e, -e)],
              "D_TURN": [dict(d_comb_mm=1.0, d_sep_mm=2.0, d_turn_mm=chord + s) for s in (e, -e)],
@@ -197,8 +197,8 @@ def test_plane_rule_option(mbench):
     g = pose(mbench, 6.43518, 0.02)
     c = contact.solve_wheel(g, "kvm")
     s = contact.solve_wheel(g, "kvm", plane_rule="surface")
-    assert len(c.patches) == 1 and len(s.patches) == 2       # combined (boxes 6.97 mm apart) vs each surface's plane
-    f = ((8 - 6.97) / 4) ** 0.8
+    assert len(c.patches) == 1 and len(s.patches) == 2       # combined (boxes 7.08 mm apart) vs each surface's plane
+    f = ((8 - 7.08) / 4) ** 0.8
     F = np.array(c.regions[0].region_geometry.subpatch_factor)
     assert F == pytest.approx(np.array([[1.0, f], [f, 1.0]]), abs=5e-3)
     with pytest.raises(ModelOptionError, match="plane_rule must be one of"):

@@ -245,15 +245,15 @@ def test_single_patch_rows_agree_with_contact(mbench, reference):
 def test_two_point_transition_at_yaw_002_has_contacts_shape(mbench, reference):
     # P2R_right (yaw 0.02, 0.08 mm below first touch): the flank zone appears at 6.41 mm and the root zone
     # vanishes at 6.48.  With yaw the flank zone leads the root's along x; CONTACT combines zones by the
-    # distance of their boxes, x included (cpatch_distance): 8.5 mm at 6.425 (separate), 7.0 / 5.8 / 7.4 mm
-    # at 6.435-6.455 (one patch with sub-patches), 9.4 / 12.3 mm at 6.465-6.475 (separate); the lateral chord
+    # distance of their boxes, x included (cpatch_distance): 8.6 mm at 6.425 (separate), 7.1 / 5.9 / 7.6 mm
+    # at 6.435-6.455 (one patch with sub-patches), 9.6 / 12.4 mm at 6.465-6.475 (separate); the lateral chord
     # (4.2-7.6 mm) is below D_SEP on every row, so no separate patch is turned.  Every row has CONTACT's
     # patches (docs/kvm.md, "CONTACT's patch rule").  Compared (README: the shape, not rows): where the
     # total falls through the level halfway between the transition's peak and the flank-alone plateau, to
     # the reference's own step; the total on every row (measured -1.6 ... -0.05 %); every separate patch
     # with the per-patch targets (force -3.0 ... +0.5 %, the -3.0 % on a 1.9 kN root patch; p_max
     # -1.1 ... +0.4 %; area -2.9 ... +0.4 %, angles within 0.0003 rad); the combined patches (angle within
-    # 0.0034 rad, area -0.1 ... +2.4 %, p_max -9.7, -0.6, -1.8 %: at 6.435 CONTACT's flank column lies
+    # 0.0034 rad, force -0.26 ... -0.07 %, area 0.0 ... +2.6 %, p_max -9.5, -0.4, -1.7 %: at 6.435 CONTACT's flank column lies
     # outside its sub-patch box, docs/kvm.md).  Profiles: the MBench files interpolated (index.json "fit",
     # as CONTACT's own MBench input, SMOOTH 0).
     rows = sorted((Y, refs) for (st, Y, _), refs in reference.items() if st == "P2R_right")

@@ -14,7 +14,8 @@ open source and written anew:
    weighted mean of the rows' (x, y) (on the rail surface), its reference angle the weighted mean of the
    rail surface inclination of its rows.  (CONTACT's source writes the nominal radius for R_i; with it our
    angles lie up to 0.0038 rad from the reference rows' on F2R, with each row's rolling radius 0.0015 rad:
-   decided by that test, docs/kvm.md.)
+   decided by that test, docs/kvm.md.)  The zone's x range is x_i -+ sqrt(2 R_nom pen_i) over its rows, with
+   the wheel's nominal (taping-line) radius, as CONTACT's.
 3. Zones sorted from the field side toward the gauge (``sort_cpatches_yvalue``).  Every pair of patches
    whose bounding boxes (x, y, z ranges) are at most ``D_COMB_MM`` apart is combined fully; then every
    pair at most ``D_SEP_MM`` apart is combined keeping each part as a sub-patch (weights, centre and
@@ -223,6 +224,7 @@ def _zones(w, approach_mm: float) -> list[_Zone]:
         p = pen[i0:i1 + 1]
         t0 = np.sqrt(2.0 * R[i0:i1 + 1] * p)
         wt = (16.0 / 15.0) * p * p * t0
+        tx = np.sqrt(2.0 * w._tables.R0 * p)    # x extent: the nominal radius (compute_contact_length_1d)
         tot = float(wt.sum())
         ys = _crossing(y0, pen, i0, -1)
         ye = _crossing(y0, pen, i1, +1)
@@ -230,7 +232,7 @@ def _zones(w, approach_mm: float) -> list[_Zone]:
         ze, _ = _rail_at(ye, r.y0_start_mm, r.step_mm, r.z_mm)
         xr = x0[i0:i1 + 1]
         zones.append(_Zone(y_sta=ys, z_sta=float(zs), y_end=ye, z_end=float(ze),
-                           x_sta=float(np.min(xr - t0)), x_end=float(np.max(xr + t0)), totgap=tot,
+                           x_sta=float(np.min(xr - tx)), x_end=float(np.max(xr + tx)), totgap=tot,
                            x_w=float(np.sum(wt * xr) / tot), y_w=float(np.sum(wt * y0[i0:i1 + 1]) / tot),
                            angle=float(np.sum(wt * incl[i0:i1 + 1]) / tot), pen_max=float(p.max())))
     zones.sort(key=lambda z: -z.y_w)    # from the field side toward the gauge (sort_cpatches_yvalue)
