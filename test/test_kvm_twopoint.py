@@ -254,8 +254,8 @@ def test_two_point_transition_at_yaw_002_has_contacts_shape(mbench, reference):
     # with the per-patch targets (force -3.0 ... +0.5 %, the -3.0 % on a 1.9 kN root patch; p_max
     # -1.1 ... +0.4 %; area -2.9 ... +0.4 %, angles within 0.0003 rad); the combined patches (angle within
     # 0.0034 rad, force -0.26 ... -0.07 %, area 0.0 ... +2.6 %, p_max -9.5, -0.4, -1.7 %: at 6.435 CONTACT's
-    # flank column lies outside its sub-patch box, docs/kvm.md).  Profiles: the MBench files interpolated (index.json "fit",
-    # as CONTACT's own MBench input, SMOOTH 0).
+    # flank column lies outside its sub-patch box, docs/kvm.md).  Profiles: the MBench files interpolated
+    # (index.json "fit", as CONTACT's own MBench input, SMOOTH 0).
     rows = sorted((Y, refs) for (st, Y, _), refs in reference.items() if st == "P2R_right")
     ys = [Y for Y, _ in rows]
     ours = {Y: solve_case(mbench, Y, 0.02, refs[0]["placement"]) for Y, refs in rows}
