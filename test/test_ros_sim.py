@@ -162,6 +162,7 @@ def test_recover_never_destroys_input_and_child_config_cleaned(tmp_path, monkeyp
     raw = T.node_config(IDS, "rc")
     raw["record_path"] = str(tmp_path / "node.mcap")
     raw["record_mode"] = "process"                      # the ChildRecorder: `mkpyaw record` child of the node
+    raw["record_nice"] = 7
     cfg_path = T.write_config(str(tmp_path / "cfg.yaml"), raw)
     node = T.spawn("mkpyaw_ros.ros.node", ["--config", cfg_path], dom, str(tmp_path / "node.log"))
     rec = T.spawn("mkpyaw_ros.cli.main", ["record", "-o", str(tmp_path / "killed.mcap"), "--config", cfg_path,
@@ -170,6 +171,12 @@ def test_recover_never_destroys_input_and_child_config_cleaned(tmp_path, monkeyp
     try:
         cl.spin_until(lambda: all(cl.node.count_subscribers(f"/rc/{i}/pose") >= 3 for i in IDS), 60,
                       "node, its child recorder and the stand-alone recorder")
+        # the child recorder runs record_nice below the node's priority (the computation goes first)
+        kids = [int(k) for t in os.listdir(f"/proc/{node.pid}/task")
+                for k in open(f"/proc/{node.pid}/task/{t}/children").read().split()]
+        recorders = [k for k in kids if b"record" in open(f"/proc/{k}/cmdline", "rb").read()]
+        assert len(recorders) == 1
+        assert os.getpriority(os.PRIO_PROCESS, recorders[0]) == min(19, os.getpriority(os.PRIO_PROCESS, node.pid) + 7)
         # the child has read its configuration and deleted it: nothing in TMPDIR, nothing beside the output
         assert list(tmpdir.iterdir()) == []
         assert not (tmp_path / "node.mcap.recorder.yaml").exists()

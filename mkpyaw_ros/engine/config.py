@@ -61,13 +61,14 @@ DEFAULTS: dict[str, Any] = {
     "workers": 1,                    # node processes the wheelsets are split over (start-up only)
     "record_path": "",
     "record_mode": "process",        # process: a child `mkpyaw record` (own core); thread: inside the node
+    "record_nice": 0,                # the child recorder's niceness above the node's (0-19)
 }
 
 #: Parameters that only take effect at start-up (topics, QoS): a runtime change is rejected.
 STARTUP_ONLY = ("geometry", "table.cache_dir", "wheelsets.ids", "wheelsets.pose_topics", "vehicle.pose_topic",
                 "output_namespace",
                 "qos.reliability", "qos.durability", "qos.history", "qos.depth", "publish.wrench", "publish.markers",
-                "record_path", "record_mode", "workers")
+                "record_path", "record_mode", "record_nice", "workers")
 
 
 #: Numeric parameters: (description, lower bound, upper bound, lower bound excluded).  The one source
@@ -98,6 +99,9 @@ NUMERIC: dict[str, tuple[str, float, float, bool]] = {
     "wheelset.back_to_back_m": ("m, back-to-back distance of the wheels", 0.3, 3.0, False),
     "qos.depth": ("keep-last depth of inputs and outputs (start-up only)", 1, 100000, False),
     "workers": ("node processes the wheelsets are split over (start-up only)", 1, 64, False),
+    "record_nice": ("niceness the child recorder (record_mode process) runs at above the node's: under CPU "
+                    "contention the node goes first, the recorder's queues take up the lag (start-up only)",
+                    0, 19, False),
 }
 
 #: Descriptions of the other parameters (docs/ros.md, "Parameters").
@@ -337,7 +341,7 @@ class NodeConfig:
         _choice(flat, "qos.reliability", RELIABILITY)
         _choice(flat, "qos.durability", DURABILITY)
         _choice(flat, "qos.history", HISTORY)
-        for name in ("qos.depth", "workers"):
+        for name in ("qos.depth", "workers", "record_nice"):
             v = flat[name]
             lo, hi = NUMERIC[name][1:3]
             if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:

@@ -223,6 +223,11 @@ class ChildRecorder:
             [sys.executable, "-m", "mkpyaw_ros.cli.main", "record", "--config", self._cfg_path, "-o", path,
              "--remove-config", "--follow-node", node.get_fully_qualified_name(), "--parent-pid", str(os.getpid())],
             env=env, stdout=self._log, stderr=subprocess.STDOUT)
+        # below the node's priority: under contention the computation goes first; the child's queues (keep-last
+        # qos.depth per topic) and its file writer take up the lag (docs/ros.md, "Recording")
+        nice = int(node.cfg.raw["record_nice"])
+        if nice:
+            os.setpriority(os.PRIO_PROCESS, self.proc.pid, min(19, os.getpriority(os.PRIO_PROCESS, 0) + nice))
         t_end = time.monotonic() + timeout_s
         while any(node.count_subscribers(t) <= base[t] for t in topics):
             if self.proc.poll() is not None:
