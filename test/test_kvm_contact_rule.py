@@ -156,6 +156,36 @@ def test_box_distance_counts_the_x_gap_and_every_pair_combines():
     assert len(one.boxes) == 2
 
 
+class _FlatPlane:
+    """A plane whose lateral coordinate is the track y (only what ``_subpatches`` reads)."""
+
+    @staticmethod
+    def track_to_plane_y(y_mm, z_mm):
+        return y_mm
+
+
+def test_subpatches_split_laterally_with_a_factor_for_every_pair():
+    def zone_with(boxes):
+        return patch_rule._Zone(y_sta=0, z_sta=0, y_end=0, z_end=0, x_sta=0, x_end=0, totgap=1.0, x_w=0, y_w=0,
+                                angle=0.0, pen_max=0.05, boxes=boxes)
+
+    # three parts 5 and 6 mm apart laterally (x ranges overlap): boundaries halfway, neighbours'
+    # factors ((8 - d) / 4)^0.8, the outer pair 12 mm apart does not interact
+    boxes = [(0, 5, 13, 14, 0, 0), (0, 5, 0, 1, 0, 0), (0, 5, 6, 7, 0, 0)]
+    ys, F = patch_rule._subpatches(_FlatPlane(), zone_with(boxes), 4.0, 8.0, 1.0)
+    assert ys == pytest.approx([3.5, 10.0])
+    f12, f23 = (3 / 4) ** 0.8, (2 / 4) ** 0.8
+    assert np.array(F) == pytest.approx(np.array([[1, f12, 0], [f12, 1, f23], [0, f23, 1]]))
+    assert interaction_matrix(F).tolist() == F
+    # x-separated parts whose lateral ranges overlap cannot be split by columns: one part, one body
+    assert patch_rule._subpatches(_FlatPlane(), zone_with([(0, 1, 0, 2, 0, 0), (7, 9, 1, 3, 0, 0)]),
+                                  4.0, 8.0, 1.0) == ([], [])
+    # a sub-patch matrix must be symmetric with unit diagonal and factors in [0, 1]
+    for bad in ([[1, 0.5], [0.4, 1]], [[0.9, 0.5], [0.5, 1]], [[1, 1.5], [1.5, 1]]):
+        with pytest.raises(ValueError):
+            interaction_matrix(bad)
+
+
 def test_lateral_sweep_through_the_two_point_transition_is_continuous(mbench):
     # Y 6.40 ... 6.50 mm, step 0.005, yaw 0.02, 0.08 mm below first touch: the flank zone appears (6.41),
     # root and flank are combined from 6.43 to 6.455 (their boxes within D_SEP) and separate again to 6.475,
