@@ -181,9 +181,17 @@ def test_subpatches_split_laterally_with_a_factor_for_every_pair():
     assert patch_rule._subpatches(_FlatPlane(), zone_with([(0, 1, 0, 2, 0, 0), (7, 9, 1, 3, 0, 0)]),
                                   4.0, 8.0, 1.0) == ([], [])
     # a sub-patch matrix must be symmetric with unit diagonal and factors in [0, 1]
-    for bad in ([[1, 0.5], [0.4, 1]], [[0.9, 0.5], [0.5, 1]], [[1, 1.5], [1.5, 1]]):
+    for bad in ([[1, 0.5], [0.4, 1]], [[0.9, 0.5], [0.5, 1]], [[1, 1.5], [1.5, 1]], [[1, np.nan], [np.nan, 1]],
+                [np.nan], [-0.1], [[1, 0.5, 0.2], [0.5, 1, 0.3]], [[[1.0]]], 0.5):
         with pytest.raises(ValueError):
             interaction_matrix(bad)
+    assert interaction_matrix([]).tolist() == [[1.0]]                  # no boundary: one body
+    # the solver refuses factors that do not fit its boundaries, with the reason
+    z = np.full((8, 8), 0.01)
+    z[3:5, 3:5] = -0.01
+    for ys, fs in (([0.5], []), ([0.5], [[1, 0.5, 0], [0.5, 1, 0], [0, 0, 1]]), ([], [0.5])):
+        with pytest.raises(ValueError, match="sub-patch boundaries need"):
+            solve(z, dx_mm=0.2, dy_mm=0.2, approach_mm=0.0, subpatch_y_mm=ys, subpatch_factor=fs)
 
 
 def test_lateral_sweep_through_the_two_point_transition_is_continuous(mbench):

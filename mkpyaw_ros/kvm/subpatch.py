@@ -34,9 +34,12 @@ def interaction_matrix(factors) -> np.ndarray:
     Raises
     ------
     ValueError
-        For a matrix that is not square and symmetric with unit diagonal, or factors outside [0, 1].
+        For a matrix that is not square and symmetric with unit diagonal, other shapes, or factors outside
+        [0, 1] (NaN included).
     """
     a = np.asarray(factors, dtype=float)
+    if a.ndim not in (1, 2):
+        raise ValueError(f"sub-patch factors must be a sequence or an n x n matrix, got shape {a.shape}")
     if a.ndim == 2:
         n = a.shape[0]
         if a.shape != (n, n) or not np.allclose(a, a.T) or not np.allclose(np.diag(a), 1.0):
