@@ -41,16 +41,24 @@ def _interp_u(y0: float, idy: float, arr: np.ndarray, q: float) -> float:
 @njit(cache=True, error_model="numpy", fastmath=FASTMATH, inline="always")
 def _a_dw(y0, idy, f, R, q, delta, level, ym, alpha, gamma, ybl, ybr, clip):
     """Corrected half-length a(q) (Eq. 25 with the A.6 clip), mm, and the compressed gap delta - f(q), mm
-    (the clip's and the pressure's, Eq. 33, one interpolation)."""
+    (the clip's and the pressure's, Eq. 33, one interpolation).
+
+    The four interpolations run unconditionally: an array read only on a branch of this inlined function
+    makes numba keep an atomic incref/decref pair per call (~10 ns, more than the reads; docs/table.md
+    "Reference counts")."""
     s = ym + (q - ym) / gamma
+    fs = _interp_u(y0, idy, f, s)
+    Rs = _interp_u(y0, idy, R, s)
+    fq = _interp_u(y0, idy, f, q)
+    Rq = _interp_u(y0, idy, R, q)
     a = 0.0
     if ybl <= s <= ybr:
-        g = level - _interp_u(y0, idy, f, s)
+        g = level - fs
         if g > 0.0:
-            a = alpha * math.sqrt(2.0 * _interp_u(y0, idy, R, s) * g)
-    dw = delta - _interp_u(y0, idy, f, q)
+            a = alpha * math.sqrt(2.0 * Rs * g)
+    dw = delta - fq
     if clip and a > 0.0:
-        c = math.sqrt(2.0 * _interp_u(y0, idy, R, q) * dw) if dw > 0.0 else 0.0
+        c = math.sqrt(2.0 * Rq * dw) if dw > 0.0 else 0.0
         if c < a:
             a = c
     return a, dw
