@@ -85,6 +85,30 @@ def test_residual_is_measured_outside_the_patch(s1002):
     assert out[1.5] > 0.008 and out[4.0] < mkp_levels.RESIDUAL_TOLERANCE * DELTA
 
 
+def test_split_solve_is_the_whole_solve(s1002):
+    # mkp_solve computes the first solution's force, area and p_max (mkp_finish) only when it keeps it: on a pose
+    # the rule re-solves (Y = 1.5) and one it keeps (Y = 4), the result is mkp_core's at the level it ends on
+    # (to the last bits only: fastmath code inlined into different callers may round a sum differently)
+    for Y, resolves in ((1.5, True), (4.0, False)):
+        ax = s1002.wheel(s1002.rigid_contact(Y, 0.0), "right").main_axis
+        a = (ax.y_mm, ax.xd_mm, ax.f_mm, np.array(ax.R_mm), DELTA)
+        o = (True, True, True, False, -16.0, 1, 200, True, 5, *_legendre(8), STEEL.E_star_MPa, *GAUSS, np.zeros(0))
+        part = mkp_core.mkp_patches(*a, 0.5, *o)
+        assert part[0].shape[0] == 1 and part[0][0, mkp_core.M_N] == 0.0 and part[0][0, mkp_core.M_PMAX] == 0.0
+        mkp_core.mkp_finish(a[0], a[2], a[3], DELTA, True, _legendre(8)[1], STEEL.E_star_MPa, *part)
+        whole = mkp_core.mkp_core(*a, 0.5, *o)
+        for x, y in zip(part, whole):
+            np.testing.assert_allclose(x, y, rtol=1e-14, atol=0.0)
+        solved = mkp_levels.mkp_solve(*a, 0.5, 1.0, *o)
+        r = mkp_levels.residual_interpenetration(*a[:3], DELTA, part[0], part[1], part[3], True, 5, *GAUSS,
+                                                 mkp_levels.RESIDUAL_TOLERANCE * DELTA)
+        assert (r > 0.0) == resolves
+        level = min(0.5 * (1.0 + r / DELTA), 1.0) if resolves else 0.5
+        for x, y in zip(solved, mkp_core.mkp_core(*a, level, *o)):
+            np.testing.assert_allclose(x, y, rtol=1e-14, atol=0.0)
+        assert (solved[0][0, mkp_core.M_N] > whole[0][0, mkp_core.M_N]) == resolves
+
+
 def test_rule_is_continuous_along_the_transition(s1002):
     # S1002, yaw 0, Y = 0.8 ... 2.6 mm every 0.02 mm: where the rule starts and stops acting the force follows
     # the rule-off force without a step: the ratio on / off changes by <= 0.23 % per 0.01 mm (measured)

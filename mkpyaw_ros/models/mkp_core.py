@@ -136,12 +136,15 @@ def run_ends(y: np.ndarray, f: np.ndarray, k: int, delta: float) -> tuple:
 
 
 @njit(cache=True, error_model="numpy", fastmath=FASTMATH)
-def mkp_core(y: np.ndarray, xd: np.ndarray, f: np.ndarray, R: np.ndarray, delta: float, eps: float,
-             clip: bool, correction: bool, yaw: bool, xd_scaled: bool, strip_mm: float, min_strips: int,
-             max_strips: int, coupled: bool, order: int, gl_t: np.ndarray, gl_w: np.ndarray, leg_T: np.ndarray,
-             E_star: float, t8, w8, t5, w5, t3, w3, lev: np.ndarray):
-    """lev: per-point virtual-penetration level (empty: eps*delta everywhere, the paper).
-    Returns (meta[np, 17], strips[ns, 5] = (lo, hi, eta, a, xd), targets[nt, 3] = (ty, I, q), coef[np, nt_p])."""
+def mkp_patches(y: np.ndarray, xd: np.ndarray, f: np.ndarray, R: np.ndarray, delta: float, eps: float,
+                clip: bool, correction: bool, yaw: bool, xd_scaled: bool, strip_mm: float, min_strips: int,
+                max_strips: int, coupled: bool, order: int, gl_t: np.ndarray, gl_w: np.ndarray, leg_T: np.ndarray,
+                E_star: float, t8, w8, t5, w5, t3, w3, lev: np.ndarray):
+    """The patches of ``mkp_core`` without their force, area and p_max (``mkp_finish``): the intervals below
+    the level, the corrected half-lengths (Eqs. (25), (A1)-(A6)), the strips, the kernel sums I at the targets
+    (Eq. (35)), the pressure factors q and the Legendre series of I.  What the levels' rules need to measure a
+    solution's displacement (``mkp_levels``) before they decide whether to keep it.  Same arguments and
+    returns as ``mkp_core``, the meta columns M_N, M_PMAX, M_YPM and M_AREA left 0."""
     n = y.shape[0]
     y0 = y[0]
     dy = y[1] - y[0]
@@ -278,8 +281,7 @@ def mkp_core(y: np.ndarray, xd: np.ndarray, f: np.ndarray, R: np.ndarray, delta:
     meta = meta[:kp]
     # 4. kernel at the targets, summed over the strips of all patches (Eq. 35) or of the own patch
     for p in range(kp):
-        ylp, yrp, ym, alpha, gamma = meta[p, M_YL], meta[p, M_YR], meta[p, M_YM], meta[p, M_ALPHA], meta[p, M_GAMMA]
-        level = meta[p, M_LEV]
+        ym, gamma = meta[p, M_YM], meta[p, M_GAMMA]
         t0, t1 = int(meta[p, M_T0]), int(meta[p, M_T1])
         for it in range(t0, t1):
             ty = targets[it, 0]
@@ -298,7 +300,28 @@ def mkp_core(y: np.ndarray, xd: np.ndarray, f: np.ndarray, R: np.ndarray, delta:
             targets[it, 1] = s
             dwr = delta - _interp_u(y0, idy, f, ty)
             targets[it, 2] = math.pi * E_star * dwr / s if (s > 0.0 and dwr > 0.0) else 0.0
-        # 5. force (Gauss-Legendre in y), Legendre series of I, area and p_max on 4 sub-samples per strip
+        # the Legendre series of I
+        for kk in range(ntp):
+            c = 0.0
+            for j in range(ntp):
+                c += leg_T[kk, j] * targets[t0 + j, 1]
+            coefs[p, kk] = c
+    return meta, strips[:ns], targets[:nt], coefs[:kp]
+
+
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
+def mkp_finish(y: np.ndarray, f: np.ndarray, R: np.ndarray, delta: float, clip: bool, gl_w: np.ndarray,
+               E_star: float, meta: np.ndarray, strips: np.ndarray, targets: np.ndarray, coefs: np.ndarray) -> None:
+    """Step 5 of ``mkp_core`` on a solution of ``mkp_patches`` (in place, meta columns M_N, M_PMAX, M_YPM,
+    M_AREA): per patch the force N (N, Gauss-Legendre in y of pi/2 q(y) a(y)^2, Eq. (34)), the area (mm^2) and
+    p_max (MPa) with its y (mm) on 4 sub-samples per strip (p = pi E* (delta - f) a / I, Eq. (33))."""
+    y0 = y[0]
+    idy = 1.0 / (y[1] - y[0])
+    ntp = gl_w.shape[0]
+    for p in range(meta.shape[0]):
+        ylp, yrp, ym, alpha, gamma = meta[p, M_YL], meta[p, M_YR], meta[p, M_YM], meta[p, M_ALPHA], meta[p, M_GAMMA]
+        level = meta[p, M_LEV]
+        t0 = int(meta[p, M_T0])
         half = 0.5 * (yrp - ylp)
         N = 0.0
         for j in range(ntp):
@@ -307,11 +330,6 @@ def mkp_core(y: np.ndarray, xd: np.ndarray, f: np.ndarray, R: np.ndarray, delta:
                       clip)
             N += gl_w[j] * half * targets[it, 2] * a * a
         meta[p, M_N] = 0.5 * math.pi * N
-        for kk in range(ntp):
-            c = 0.0
-            for j in range(ntp):
-                c += leg_T[kk, j] * targets[t0 + j, 1]
-            coefs[p, kk] = c
         area = 0.0
         pmax = 0.0
         ypm = ym
@@ -341,7 +359,21 @@ def mkp_core(y: np.ndarray, xd: np.ndarray, f: np.ndarray, R: np.ndarray, delta:
         meta[p, M_AREA] = area
         meta[p, M_PMAX] = pmax
         meta[p, M_YPM] = ypm
-    return meta, strips[:ns], targets[:nt], coefs[:kp]
+
+
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
+def mkp_core(y: np.ndarray, xd: np.ndarray, f: np.ndarray, R: np.ndarray, delta: float, eps: float,
+             clip: bool, correction: bool, yaw: bool, xd_scaled: bool, strip_mm: float, min_strips: int,
+             max_strips: int, coupled: bool, order: int, gl_t: np.ndarray, gl_w: np.ndarray, leg_T: np.ndarray,
+             E_star: float, t8, w8, t5, w5, t3, w3, lev: np.ndarray):
+    """The MKP patches of one main axis (``mkp_patches``) with their force, area and p_max (``mkp_finish``).
+    lev: per-point virtual-penetration level (empty: eps*delta everywhere, the paper).
+    Returns (meta[np, 17], strips[ns, 5] = (lo, hi, eta, a, xd), targets[nt, 3] = (ty, I, q), coef[np, nt_p])."""
+    meta, strips, targets, coefs = mkp_patches(y, xd, f, R, delta, eps, clip, correction, yaw, xd_scaled, strip_mm,
+                                               min_strips, max_strips, coupled, order, gl_t, gl_w, leg_T, E_star,
+                                               t8, w8, t5, w5, t3, w3, lev)
+    mkp_finish(y, f, R, delta, clip, gl_w, E_star, meta, strips, targets, coefs)
+    return meta, strips, targets, coefs
 
 
 N_RADIUS_SAMPLES = 7   # points per run of f < delta where the x-curvature of the 3-D gap is sampled
@@ -405,4 +437,4 @@ def legendre_transform(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return t, w, np.ascontiguousarray(T)
 
 
-__all__ = ["mkp_core", "legendre_transform", "GAUSS", "N_META"]
+__all__ = ["mkp_core", "mkp_patches", "mkp_finish", "legendre_transform", "GAUSS", "N_META"]

@@ -12,7 +12,7 @@ from numba import njit
 from ..geometry.locus import FASTMATH
 from .basins import basins_below
 from .kernel import strip_displacement, strip_integral
-from .mkp_core import M_S0, M_S1, M_YL, M_YM, M_YR, _interp_u, _legval, mkp_core, run_ends
+from .mkp_core import M_S0, M_S1, M_YL, M_YM, M_YR, _interp_u, _legval, mkp_core, mkp_finish, mkp_patches, run_ends
 
 
 @njit(cache=True, error_model="numpy", fastmath=FASTMATH)
@@ -55,9 +55,10 @@ def coupled_levels(y, xd, f, R, delta, eps, clip, correction, yaw, xd_scaled, st
     lev = np.full(n, -np.inf)
     for i in range(bas[kprim, 0], bas[kprim, 1]):
         lev[i] = eps * delta
-    meta, strips, targets, coefs = mkp_core(y, xd, f, R, delta, eps, clip, correction, yaw, xd_scaled, strip_mm,
-                                            min_strips, max_strips, True, order, gl_t, gl_w, leg_T, E_star,
-                                            t8, w8, t5, w5, t3, w3, lev)
+    # pass 1 needs its strips and Legendre series only, not its force or p_max
+    meta, strips, targets, coefs = mkp_patches(y, xd, f, R, delta, eps, clip, correction, yaw, xd_scaled, strip_mm,
+                                               min_strips, max_strips, True, order, gl_t, gl_w, leg_T, E_star,
+                                               t8, w8, t5, w5, t3, w3, lev)
     if meta.shape[0] == 0:
         return np.zeros(0)
     lo = np.ascontiguousarray(strips[:, 0])
@@ -150,18 +151,19 @@ def mkp_solve(y: np.ndarray, xd: np.ndarray, f: np.ndarray, R: np.ndarray, delta
     surfaces overlapping outside them by more than RESIDUAL_TOLERANCE delta (``residual_interpenetration``:
     the excess r, mm), they are solved again at the level eps (delta + residual r) (eps capped at 1): the
     virtual penetration is raised by eps times the overlap the patches' deformation does not relieve.  Same
-    returns as ``mkp_core``."""
-    meta, strips, targets, coefs = mkp_core(y, xd, f, R, delta, eps, clip, correction, yaw, xd_scaled, strip_mm,
-                                            min_strips, max_strips, coupled, order, gl_t, gl_w, leg_T, E_star,
-                                            t8, w8, t5, w5, t3, w3, lev)
+    returns as ``mkp_core``.  The first solution's force, area and p_max (``mkp_finish``) are computed only
+    when it is kept (the same numbers; a re-solved pose saves them)."""
+    meta, strips, targets, coefs = mkp_patches(y, xd, f, R, delta, eps, clip, correction, yaw, xd_scaled, strip_mm,
+                                               min_strips, max_strips, coupled, order, gl_t, gl_w, leg_T, E_star,
+                                               t8, w8, t5, w5, t3, w3, lev)
     if residual > 0.0 and lev.shape[0] == 0 and meta.shape[0] > 0:
         r = residual_interpenetration(y, xd, f, delta, meta, strips, coefs, yaw, order, t8, w8, t5, w5, t3, w3,
                                       RESIDUAL_TOLERANCE * delta)
         if r > 0.0:
             e2 = min(eps * (1.0 + residual * r / delta), 1.0)
-            meta, strips, targets, coefs = mkp_core(y, xd, f, R, delta, e2, clip, correction, yaw, xd_scaled,
-                                                    strip_mm, min_strips, max_strips, coupled, order, gl_t, gl_w,
-                                                    leg_T, E_star, t8, w8, t5, w5, t3, w3, lev)
+            return mkp_core(y, xd, f, R, delta, e2, clip, correction, yaw, xd_scaled, strip_mm, min_strips,
+                            max_strips, coupled, order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, lev)
+    mkp_finish(y, f, R, delta, clip, gl_w, E_star, meta, strips, targets, coefs)
     return meta, strips, targets, coefs
 
 
