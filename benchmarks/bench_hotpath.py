@@ -3,10 +3,12 @@
 One wheel INCLUDING geometry, ``contact.solve_wheel(cg.wheel(pose, "right"), model, approach_mm=0.08)``,
 S1002 / 60E1 1:40, one-patch poses (the node's common case) and one two-patch pose, for MKP-YAW and KVM, and
 the node's table hot path per wheel (``HotPath.step`` / 2, "hot-table").
-The base commit is exported with ``git archive`` into a temporary directory; worker processes of this
-tree and of the base alternate (A B A B ...), each timing blocks of calls after JIT warm-up, so a load
-burst of the shared machine hits both alike.  Reported: the median over the workers' block medians
-(µs) and the ratio this / base.  Issue 9's target: <= 1.10 on the one-patch poses.
+The base commit is exported with ``git archive`` into a temporary directory; one persistent worker process
+per tree sets everything up and warms the JIT once, then the two time one short block of calls per case and
+model in turn (A B B A A B ...), many rounds, so a slow phase of the shared machine (its speed swings by 1.5x
+within a minute) hits both alike.  Reported per case and model: the best block median of each tree (µs) and
+the ratio this / base as the median of the ratios of neighbouring blocks.  Issue 9's target: <= 1.10 on the
+one-patch poses.
 
 Usage: ``.venv/bin/python benchmarks/bench_hotpath.py [--base main] [--quick]``; ``main(quick)`` rows for
 benchmarks/run_all.py.  Timings are not pass/fail (noisy shared machines): compare the ratios.
@@ -36,10 +38,10 @@ from mkpyaw_ros.contact import solve_wheel
 from mkpyaw_ros.geometry.contact_geometry import ContactGeometry
 from mkpyaw_ros.profiles.core import load_rail, load_wheel
 from mkpyaw_ros.engine.config import DEFAULTS
-cases, models, n_fast, n_kvm, blocks = json.loads(sys.argv[1])
+cases, models, n_fast, n_kvm = json.loads(sys.argv[1])
 w, r = load_wheel("S1002"), load_rail("60E1")
 cg = ContactGeometry(w, w, r, r)
-out = {}
+fns = {}
 hp = None
 if "hot-table" in models:
     from mkpyaw_ros.geometry.table import TabulatedGeometry, cached_table
@@ -53,21 +55,22 @@ for Y, psi, label in cases:
             P = (pose.lateral_mm, pose.vertical_mm + 0.08, pose.roll_rad, pose.yaw_rad)
             if not hp.step(*P):
                 continue
-            fn = lambda: hp.step(*P)
+            fn = (lambda P=P: hp.step(*P))
         else:
-            fn = lambda: solve_wheel(cg.wheel(pose, "right"), name, approach_mm=0.08)
+            fn = (lambda pose=pose, name=name: solve_wheel(cg.wheel(pose, "right"), name, approach_mm=0.08))
         fn()
-        n = n_kvm if m == "kvm" else n_fast
-        meds = []
-        for _ in range(blocks):
-            ts = []
-            for _ in range(n):
-                t = time.perf_counter()
-                fn()
-                ts.append(time.perf_counter() - t)
-            meds.append(statistics.median(ts) * 1e6 / (2.0 if m == "hot-table" else 1.0))
-        out[label + "|" + m] = meds
-print(json.dumps(out))
+        fns[label + "|" + m] = (fn, n_kvm if m == "kvm" else n_fast, 2.0 if m == "hot-table" else 1.0)
+print("READY", flush=True)
+for _ in sys.stdin:            # one block of every case and model per line
+    out = {}
+    for key, (fn, n, per) in fns.items():
+        ts = []
+        for _ in range(n):
+            t = time.perf_counter()
+            fn()
+            ts.append(time.perf_counter() - t)
+        out[key] = statistics.median(ts) * 1e6 / per
+    print(json.dumps(out), flush=True)
 """
 
 
@@ -80,31 +83,52 @@ def _export(commit: str, dest: Path) -> Path:
     return dest / "tree"
 
 
-def _run(tree: Path, args: list) -> dict:
+def _start(tree: Path, args: list) -> subprocess.Popen:
+    """A worker of ``tree`` after its set-up and warm-up (it has printed READY)."""
     env = dict(os.environ, PYTHONPATH=str(tree), MKPYAW_PROFILE_DIR=str(tree / "config" / "profiles"))
-    out = subprocess.run([sys.executable, "-c", WORKER, json.dumps(args)], env=env, cwd=str(tree),
-                         capture_output=True, text=True, check=True)
-    return json.loads(out.stdout.strip().splitlines()[-1])
+    proc = subprocess.Popen([sys.executable, "-c", WORKER, json.dumps(args)], env=env, cwd=str(tree),
+                            stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    assert proc.stdout is not None
+    line = proc.stdout.readline()
+    if line.strip() != "READY":
+        proc.kill()
+        raise RuntimeError(f"bench_hotpath worker of {tree} did not start (printed {line!r})")
+    return proc
+
+
+def _block(proc: subprocess.Popen) -> dict:
+    """One block of every case and model from a worker: {case|model: block median (µs)}."""
+    assert proc.stdin is not None and proc.stdout is not None
+    proc.stdin.write("go\n")
+    proc.stdin.flush()
+    return json.loads(proc.stdout.readline())
 
 
 def main(quick: bool = False, base: str = "main") -> list[dict]:
-    rounds = 2 if quick else 3
-    args = [CASES, MODELS, 100 if quick else 300, 2 if quick else 5, 3 if quick else 5]
+    rounds = 12 if quick else 40
+    args = [CASES, MODELS, 100 if quick else 200, 2 if quick else 3]
     times: dict[str, dict[str, list[float]]] = {"this": {}, "base": {}}
     with tempfile.TemporaryDirectory() as tmp:
         trees = {"this": ROOT, "base": _export(base, Path(tmp))}
-        for _ in range(rounds):
-            for name in ("this", "base"):
-                for k, v in _run(trees[name], args).items():
-                    times[name].setdefault(k, []).extend(v)
+        procs = {name: _start(tree, args) for name, tree in trees.items()}
+        try:
+            for r in range(rounds):
+                for name in (("this", "base") if r % 2 == 0 else ("base", "this")):
+                    for k, v in _block(procs[name]).items():
+                        times[name].setdefault(k, []).append(v)
+        finally:
+            for proc in procs.values():
+                assert proc.stdin is not None
+                proc.stdin.close()
+                proc.wait(timeout=60)
     rows = []
     for k in times["this"]:
         if k not in times["base"]:
             continue
         label, model = k.split("|")
-        a, b = statistics.median(times["this"][k]), statistics.median(times["base"][k])
-        rows.append({"bench": "hotpath", "case": label, "model": model, "this_us": a, "base_us": b,
-                     "ratio": a / b, "base": base})
+        a, b = times["this"][k], times["base"][k]
+        rows.append({"bench": "hotpath", "case": label, "model": model, "this_us": min(a), "base_us": min(b),
+                     "ratio": statistics.median(x / y for x, y in zip(a, b)), "base": base})
     return rows
 
 
