@@ -444,3 +444,27 @@ def test_wide_conformal_zone_is_solved_in_its_weighted_plane(mbench):
     assert one_plane.area_mm2 > 1.8 * res.area_mm2
     h = mbench.wheel(WheelsetPose(6.0, mbench.touch_vertical_mm("right", 6.0, 0.0) + 0.08, 0.0, 0.0), "right")
     assert weighted_plane(h, h, h.approach_mm) is h and TURN_MIN_RAD == 0.02
+
+
+def test_first_touch_is_exact_between_profile_points(mbench):
+    # the steep V of dz on the flank (Y = 6.495, yaw 0.02): the parabola through three points of the 0.1 mm
+    # wheel grid lay 0.17 um below the true minimum (measured: a 0.01 mm grid moves the touch by 0.17 um); the
+    # refined touch equals a 0.01 mm grid's within 20 nm, and KVM placed 2 um below it finds an approach of
+    # d n_z (its 3-D gap, the same Hermite surface) within 10 nm
+    from mkpyaw_ros.geometry import locus
+    Y, yaw = 6.49518, 0.02
+    w, r = "S1002_MBench_v3_wheel", "UIC60_MBench_v3_rail_canted1in40"
+    fine = ContactGeometry(w, w, r, r, TrackSetup(gauge_mm=1435.0, gauge_depth_mm=14.0),
+                           WheelsetSetup(nominal_radius_mm=460.0, back_to_back_mm=1360.0), wheel_step_mm=0.01)
+    z = mbench.touch_vertical_mm("right", Y, yaw)
+    z_fine = fine.touch_vertical_mm("right", Y, yaw)
+    tb = mbench._tables["right"]
+    p, rl, wk = tb.prof, tb.rail, tb.work
+    z_parabola = locus.min_separation(p[0], p[1], p[2], Y, -tb.R0, 0.0, yaw, rl.y0_start_mm, rl.step_mm, rl.z_mm,
+                                      wk[0], wk[1], wk[2], wk[3])
+    assert abs(z - z_fine) < 2e-5
+    assert abs(z_parabola - z_fine) > 1e-4          # what the refinement corrects
+    d = 0.002
+    res = contact.solve_wheel(mbench.wheel(WheelsetPose(Y, z + d, 0.0, yaw), "right"), "kvm")
+    n_z = abs(res.patches[0].normal_track[2])
+    assert abs(res.kvm.approach_mm - d * n_z) < 1e-5

@@ -41,6 +41,7 @@ from typing import Optional, cast
 
 import numpy as np
 
+from . import gap as _gap3d
 from . import locus as _locus
 from ..results import ContactStatus
 from .regions import COMBINE_GAP_ERROR, COMBINE_MM, SEPARATE_MM, SIMILAR_GAP_ERROR, _basins, region_approach_mm
@@ -142,13 +143,14 @@ class ContactGeometry:
         return Y, -tb.R0 + Z, phi, psi
 
     def _min_dz(self, side: str, Y: float, Z: float, phi: float, psi: float) -> float:
-        """Smallest vertical separation of ``side`` at the pose (mm)."""
+        """Smallest vertical separation of ``side`` at the pose (mm), exact between the profile points
+        (``gap.min_separation_fine``)."""
         tb = self._tables[side]
         if side == "left":
             Y, phi, psi = -Y, -phi, -psi
         w, p, r = tb.work, tb.prof, tb.rail
-        return _locus.min_separation(p[0], p[1], p[2], Y, -tb.R0 + Z, phi, psi, r.y0_start_mm, r.step_mm, r.z_mm,
-                                     w[0], w[1], w[2], w[3])
+        return _gap3d.min_separation_fine(p[0], p[1], p[2], Y, -tb.R0 + Z, phi, psi, r.y0_start_mm, r.step_mm,
+                                          r.z_mm, w[0], w[1], w[2], w[3], *tb.hermite)
 
     def touch_vertical_mm(self, side: str, lateral_mm: float, yaw_rad: float = 0.0, roll_rad: float = 0.0) -> float:
         """Vertical position Z_w (mm, z down) at which the ``side`` wheel just touches its rail.

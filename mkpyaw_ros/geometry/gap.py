@@ -23,9 +23,9 @@ import math
 import numpy as np
 from numba import njit
 
-from .locus import FASTMATH
+from .locus import FASTMATH, min_separation
 
-__all__ = ["gap_grid", "gap_grid_numpy"]
+__all__ = ["gap_grid", "gap_grid_numpy", "min_separation_fine", "FINE_POINTS", "FINE_BAND_MM"]
 
 
 @njit(cache=True, inline="always")
@@ -49,6 +49,59 @@ def _hermite(w0, wstep, Rv, Dv, yw):
     R = (2 * s3 - 3 * s2 + 1) * p0 + (s3 - 2 * s2 + s) * m0 + (-2 * s3 + 3 * s2) * p1 + (s3 - s2) * m1
     dR = ((6 * s2 - 6 * s) * p0 + (3 * s2 - 4 * s + 1) * m0 + (-6 * s2 + 6 * s) * p1 + (3 * s2 - 2 * s) * m1) / h
     return R, dR
+
+
+#: ``min_separation_fine``: locus points between the profile points on each side of a minimum (5 um apart at the
+#: 0.1 mm wheel grid), and the band above the smallest value within which a local minimum is refined (mm)
+FINE_POINTS = 41
+FINE_BAND_MM = 1e-3
+
+
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
+def min_separation_fine(yw, R, t, Y, Zc, phi, psi, r0, rstep, rz, xd0, yd0, zd0, dz, w0, wstep, Rv, Dv):
+    """Smallest vertical separation (mm) of the wheel at the pose, exact between the profile points.
+
+    ``locus.min_separation`` takes the parabola through the three profile points around the smallest dz; on a
+    steep flank dz is not a parabola over 0.2 mm of the wheel grid and its vertex lay 0.17 um below the true
+    minimum (S1002 MBench, Y = 6.495 mm, yaw 0.02: the first touch placed that much high, docs/kvm.md).  Here
+    every local minimum of dz at the profile points within FINE_BAND_MM of the smallest is evaluated again on
+    FINE_POINTS locus points between its neighbours, the profile between them the cubic Hermite interpolant
+    of ``gap_grid`` (``_hermite``: the surface the 3-D gap and KVM use), and the smallest refined value is
+    returned.  Arguments as ``locus.min_separation``, then the Hermite table (w0, wstep, R_w, dR_w/dy_w) of
+    the same profile.  dz (the work row) keeps the profile points' values; +inf when nothing lies over the
+    rail."""
+    best = min_separation(yw, R, t, Y, Zc, phi, psi, r0, rstep, rz, xd0, yd0, zd0, dz)
+    if not math.isfinite(best):
+        return best
+    n = yw.size
+    sw = np.empty(FINE_POINTS)
+    sR = np.empty(FINE_POINTS)
+    st = np.empty(FINE_POINTS)
+    b0 = np.empty(FINE_POINTS)
+    b1 = np.empty(FINE_POINTS)
+    b2 = np.empty(FINE_POINTS)
+    b3 = np.empty(FINE_POINTS)
+    lo = dz[0]
+    for i in range(n):
+        if dz[i] < lo:
+            lo = dz[i]
+    out = np.inf
+    for i in range(1, n - 1):
+        if not (dz[i] <= lo + FINE_BAND_MM and dz[i] <= dz[i - 1] and dz[i] <= dz[i + 1]
+                and math.isfinite(dz[i - 1]) and math.isfinite(dz[i + 1])):
+            continue
+        a = yw[i - 1]
+        b = yw[i + 1]
+        for k in range(FINE_POINTS):
+            y = a + (b - a) * (k / (FINE_POINTS - 1.0))
+            Rk, dRk = _hermite(w0, wstep, Rv, Dv, y)
+            sw[k] = y
+            sR[k] = Rk
+            st[k] = -dRk
+        v = min_separation(sw, sR, st, Y, Zc, phi, psi, r0, rstep, rz, b0, b1, b2, b3)
+        if v < out:
+            out = v
+    return out if math.isfinite(out) else best
 
 
 @njit(cache=True, inline="always")
