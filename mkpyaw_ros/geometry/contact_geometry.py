@@ -142,15 +142,18 @@ class ContactGeometry:
             Y, phi, psi = -Y, -phi, -psi
         return Y, -tb.R0 + Z, phi, psi
 
-    def _min_dz(self, side: str, Y: float, Z: float, phi: float, psi: float) -> float:
-        """Smallest vertical separation of ``side`` at the pose (mm), exact between the profile points
-        (``gap.min_separation_fine``)."""
+    def _min_dz(self, side: str, Y: float, Z: float, phi: float, psi: float, exact: bool = False) -> float:
+        """Smallest vertical separation of ``side`` at the pose (mm): as the per-pose geometry sees it (the
+        locus at the profile points, ``locus.min_separation``), or with ``exact`` the surfaces' own minimum
+        between the profile points (``gap.min_separation_fine``)."""
         tb = self._tables[side]
         if side == "left":
             Y, phi, psi = -Y, -phi, -psi
         w, p, r = tb.work, tb.prof, tb.rail
-        return _gap3d.min_separation_fine(p[0], p[1], p[2], Y, -tb.R0 + Z, phi, psi, r.y0_start_mm, r.step_mm,
-                                          r.z_mm, w[0], w[1], w[2], w[3], *tb.hermite)
+        args = (p[0], p[1], p[2], Y, -tb.R0 + Z, phi, psi, r.y0_start_mm, r.step_mm, r.z_mm, w[0], w[1], w[2], w[3])
+        if exact:
+            return _gap3d.min_separation_fine(*args, *tb.hermite)
+        return _locus.min_separation(*args)
 
     def touch_vertical_mm(self, side: str, lateral_mm: float, yaw_rad: float = 0.0, roll_rad: float = 0.0) -> float:
         """Vertical position Z_w (mm, z down) at which the ``side`` wheel just touches its rail.
@@ -165,13 +168,15 @@ class ContactGeometry:
         Returns
         -------
         float
-            Z_w with min dz = 0 on that wheel (dz decreases one for one with Z_w, docs/geometry.md);
+            Z_w with min dz = 0 on that wheel (dz decreases one for one with Z_w, docs/geometry.md), the minimum
+            exact between the profile points (``gap.min_separation_fine``: the surfaces' first touch, to
+            compare with an external solver; ``rigid_contact`` keeps the per-pose geometry's own minimum);
             +inf when no locus point lies over the rail.  Z_w + 0.08 places the wheel 0.08 mm below first
             touch, as in the CONTACT reference set-up (docs/kvm.md).
         """
         if side not in SIDES:
             raise ValueError(f"side must be 'left' or 'right', got {side!r}")
-        return float(self._min_dz(side, float(lateral_mm), 0.0, float(roll_rad), float(yaw_rad)))
+        return float(self._min_dz(side, float(lateral_mm), 0.0, float(roll_rad), float(yaw_rad), exact=True))
 
     def wheel(self, pose: WheelsetPose, side: str, point: Optional[int] = None) -> WheelGeometry:
         """Contact geometry of one wheel at one pose (Eq. (8)-(10), (31) of Sun et al. 2020; docs/geometry.md).
