@@ -44,8 +44,8 @@ def _a_dw(y0, idy, f, R, q, delta, level, ym, alpha, gamma, ybl, ybr, clip):
     (the clip's and the pressure's, Eq. 33, one interpolation).
 
     The four interpolations run unconditionally: an array read only on a branch of this inlined function
-    makes numba keep an atomic incref/decref pair per call (~10 ns, more than the reads; docs/table.md
-    "Reference counts")."""
+    makes numba keep an atomic incref/decref pair per call (~10 ns, more than the reads; docs/table.md "Eighth
+    pass")."""
     s = ym + (q - ym) / gamma
     fs = _interp_u(y0, idy, f, s)
     Rs = _interp_u(y0, idy, R, s)
