@@ -468,3 +468,14 @@ def test_first_touch_is_exact_between_profile_points(mbench):
     res = contact.solve_wheel(mbench.wheel(WheelsetPose(Y, z + d, 0.0, yaw), "right"), "kvm")
     n_z = abs(res.patches[0].normal_track[2])
     assert abs(res.kvm.approach_mm - d * n_z) < 1e-5
+
+
+def test_first_touch_refuses_bad_input(mbench):
+    # NaN / inf / non-numbers in the pose are refused with a message; a pose with nothing over the rail is +inf
+    for bad in ((math.nan, 0.0, 0.0), (0.0, math.inf, 0.0), (0.0, 0.0, -math.inf), ("six", 0.0, 0.0)):
+        with pytest.raises(ValueError):
+            mbench.touch_vertical_mm("right", *bad)
+    with pytest.raises(ValueError, match="side"):
+        mbench.touch_vertical_mm("middle", 6.0)
+    assert mbench.touch_vertical_mm("right", 1e6) == math.inf
+

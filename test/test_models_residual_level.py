@@ -109,6 +109,18 @@ def test_split_solve_is_the_whole_solve(s1002):
         assert (solved[0][0, mkp_core.M_N] > whole[0][0, mkp_core.M_N]) == resolves
 
 
+def test_split_solve_of_an_axis_without_patches():
+    # an axis whose gap never drops below the level: no patch from mkp_patches, mkp_finish and mkp_solve accept
+    # the empty solution
+    y = np.arange(-5.0, 5.0 + 1e-9, 0.05)
+    a = (y, np.zeros_like(y), np.full_like(y, 0.5), np.full_like(y, 430.0), 0.08)
+    o = (True, True, True, False, -16.0, 1, 200, True, 5, *_legendre(8), STEEL.E_star_MPa, *GAUSS, np.zeros(0))
+    part = mkp_core.mkp_patches(*a, 0.5, *o)
+    assert part[0].shape[0] == 0 and part[1].shape[0] == 0
+    mkp_core.mkp_finish(y, a[2], a[3], 0.08, True, _legendre(8)[1], STEEL.E_star_MPa, *part)
+    assert mkp_levels.mkp_solve(*a, 0.5, 1.0, *o)[0].shape[0] == 0
+
+
 def test_rule_is_continuous_along_the_transition(s1002):
     # S1002, yaw 0, Y = 0.8 ... 2.6 mm every 0.02 mm: where the rule starts and stops acting the force follows
     # the rule-off force without a step: the ratio on / off changes by <= 0.23 % per 0.01 mm (measured)

@@ -173,10 +173,18 @@ class ContactGeometry:
             compare with an external solver; ``rigid_contact`` keeps the per-pose geometry's own minimum);
             +inf when no locus point lies over the rail.  Z_w + 0.08 places the wheel 0.08 mm below first
             touch, as in the CONTACT reference set-up (docs/kvm.md).
+
+        Raises
+        ------
+        ValueError
+            For a side other than "left" / "right", or a pose value that is not a finite number.
         """
         if side not in SIDES:
             raise ValueError(f"side must be 'left' or 'right', got {side!r}")
-        return float(self._min_dz(side, float(lateral_mm), 0.0, float(roll_rad), float(yaw_rad), exact=True))
+        vals = (float(lateral_mm), float(yaw_rad), float(roll_rad))
+        if not all(map(math.isfinite, vals)):
+            raise ValueError(f"touch_vertical_mm needs finite lateral_mm, yaw_rad, roll_rad, got {vals}")
+        return float(self._min_dz(side, vals[0], 0.0, vals[2], vals[1], exact=True))
 
     def wheel(self, pose: WheelsetPose, side: str, point: Optional[int] = None) -> WheelGeometry:
         """Contact geometry of one wheel at one pose (Eq. (8)-(10), (31) of Sun et al. 2020; docs/geometry.md).
