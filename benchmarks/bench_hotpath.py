@@ -2,7 +2,8 @@
 
 One wheel INCLUDING geometry, ``contact.solve_wheel(cg.wheel(pose, "right"), model, approach_mm=0.08)``,
 S1002 / 60E1 1:40, one-patch poses (the node's common case) and one two-patch pose, for MKP-YAW and KVM, and
-the node's table hot path per wheel (``HotPath.step`` / 2, "hot-table").
+the node's table hot path per wheel (``HotPath.step`` / 2: "hot-table" the node's default model, "hot-table:mkp-yaw"
+the published one).
 The base commit is exported with ``git archive`` into a temporary directory; one persistent worker process
 per tree sets everything up and warms the JIT once, then the two time one short block of calls per case and
 model in turn (A B B A A B ...), many rounds, so a slow phase of the shared machine (its speed swings by 1.5x
@@ -29,8 +30,9 @@ ROOT = Path(__file__).resolve().parents[1]
 CASES = [(3.0, 0.02, "one patch, tread"), (0.0, 0.05, "one patch, yaw 0.05"), (5.25, 0.03, "two patches")]
 #: "node-default": the model of the tree's default node configuration (engine/config.py DEFAULTS);
 #: "hot-table": that model on the node's table hot path (``HotPath.step`` / 2: per wheel, both wheels in one call,
-#: mode "penetration" at rigid contact + 0.08 mm; the pose must be served in both trees)
-MODELS = ["node-default", "hot-table", "mkp-yaw", "kvm"]
+#: mode "penetration" at rigid contact + 0.08 mm; the pose must be served in both trees); "hot-table:M": model M
+#: on it (the published "mkp-yaw": issue 12's "MKP-YAW per wheel" for the paper's model, beside the variant)
+MODELS = ["node-default", "hot-table", "hot-table:mkp-yaw", "mkp-yaw", "kvm"]
 
 WORKER = r"""
 import json, statistics, sys, time
@@ -42,24 +44,26 @@ cases, models, n_fast, n_kvm = json.loads(sys.argv[1])
 w, r = load_wheel("S1002"), load_rail("60E1")
 cg = ContactGeometry(w, w, r, r)
 fns = {}
-hp = None
-if "hot-table" in models:
+hps = {}
+hot = {m: (m.partition(":")[2] or DEFAULTS["model"]) for m in models if m.startswith("hot-table")}
+if hot:
     from mkpyaw_ros.geometry.table import TabulatedGeometry, cached_table
     from mkpyaw_ros.models.hot_path import HotPath
-    hp = HotPath(TabulatedGeometry(cg, cached_table(cg)[0]), DEFAULTS["model"])
+    tg = TabulatedGeometry(cg, cached_table(cg)[0])
+    hps = {m: HotPath(tg, name) for m, name in hot.items()}
 for Y, psi, label in cases:
     pose = cg.rigid_contact(Y, psi)
     for m in models:
         name = DEFAULTS["model"] if m == "node-default" else m
-        if m == "hot-table":
+        if m in hps:
             P = (pose.lateral_mm, pose.vertical_mm + 0.08, pose.roll_rad, pose.yaw_rad)
-            if not hp.step(*P):
+            if not hps[m].step(*P):
                 continue
-            fn = (lambda P=P: hp.step(*P))
+            fn = (lambda P=P, step=hps[m].step: step(*P))
         else:
             fn = (lambda pose=pose, name=name: solve_wheel(cg.wheel(pose, "right"), name, approach_mm=0.08))
         fn()
-        fns[label + "|" + m] = (fn, n_kvm if m == "kvm" else n_fast, 2.0 if m == "hot-table" else 1.0)
+        fns[label + "|" + m] = (fn, n_kvm if m == "kvm" else n_fast, 2.0 if m in hps else 1.0)
 print("READY", flush=True)
 for _ in sys.stdin:            # one block of every case and model per line
     out = {}
@@ -138,5 +142,5 @@ if __name__ == "__main__":
     ap.add_argument("--quick", action="store_true")
     a = ap.parse_args()
     for row in main(a.quick, a.base):
-        print(f"{row['case']:22s} {row['model']:12s} this {row['this_us']:10.1f} us  base {row['base_us']:10.1f} us  "
+        print(f"{row['case']:22s} {row['model']:18s} this {row['this_us']:10.1f} us  base {row['base_us']:10.1f} us  "
               f"ratio {row['ratio']:.3f}")
