@@ -293,21 +293,34 @@ def solve_wheel(geom: "WheelGeometry", model: str = "mkp-yaw", *, approach_mm: f
             return WheelContactResult.empty(model, ContactStatus.NO_CONTACT, approach_mm=float(delta))
         return run(geom, float(delta), material=material, **options)
     return _solve_for_load(run, geom, float(wheel_load_N), material, load_rtol, max_iter, model, options)
+#: the load search's bracket width (mm of approach) below which it stops: an approach this close to the other
+#: side that still misses the load lies at a jump of the vertical load (``_solve_for_load``)
+LOAD_BRACKET_MM = 1e-9
+
+
 def _solve_for_load(solve: Callable[..., WheelContactResult], geom: "WheelGeometry", load_N: float,
                     material: MaterialPair, rtol: float, max_iter: int, model: str,
                     options: dict[str, Any]) -> WheelContactResult:
-    """Approach for a prescribed vertical load: bracket, then safeguarded secant (Illinois) on Q(delta)."""
+    """Approach for a prescribed vertical load: bracket, then safeguarded secant (Illinois) on Q(delta).
+
+    Q(delta) is continuous for one patch, but a rule that changes the patches with the approach can make it
+    jump (KVM's CONTACT rule at D_SEP across an x gap, docs/kvm.md "Continuity": S1002 MBench / UIC60 1:40,
+    Y = 5.8 mm, yaw 0.05, 80 kN lies between 67 kN at 0.150 mm and 99 kN at 0.155 mm of approach).  When
+    the bracket shrinks to ``LOAD_BRACKET_MM`` around such a jump no approach gives the load: the search
+    stops there with NOT_CONVERGED and the side nearer the load, its message giving both sides.
+    """
     if not math.isfinite(load_N) or load_N <= 0.0:
         return WheelContactResult.empty(model, ContactStatus.INVALID_INPUT,
                                         message=f"prescribed wheel load must be finite and > 0 N, got {load_N}")
     lo, q_lo = 0.0, -load_N
     hi = 0.02
     res = solve(geom, hi, material=material, **options)
+    res_lo = None
     for _ in range(40):
         q_hi = vertical_load_N(res) - load_N
         if q_hi >= 0.0:
             break
-        lo, q_lo = hi, q_hi
+        lo, q_lo, res_lo = hi, q_hi, res
         hi *= 2.0
         if hi > 10.0:
             return WheelContactResult.empty(model, ContactStatus.OUT_OF_RANGE,
@@ -319,6 +332,8 @@ def _solve_for_load(solve: Callable[..., WheelContactResult], geom: "WheelGeomet
         if abs(q_hi) <= rtol * load_N:
             best.iterations = max(best.iterations, it)
             return best
+        if hi - lo <= LOAD_BRACKET_MM:
+            return _load_jump(best, res_lo, lo, hi, load_N, it)
         mid = hi - q_hi * (hi - lo) / (q_hi - q_lo)
         if not (lo < mid < hi):
             mid = 0.5 * (lo + hi)
@@ -330,7 +345,7 @@ def _solve_for_load(solve: Callable[..., WheelContactResult], geom: "WheelGeomet
                 q_lo *= 0.5
             side = 1
         else:
-            lo, q_lo = mid, q
+            lo, q_lo, res_lo = mid, q, res
             if side == -1:
                 q_hi *= 0.5
             side = -1
@@ -340,3 +355,19 @@ def _solve_for_load(solve: Callable[..., WheelContactResult], geom: "WheelGeomet
     best.status = ContactStatus.NOT_CONVERGED
     best.message = f"wheel-load iteration stopped after {max_iter} steps"
     return best
+
+
+def _load_jump(res_hi: WheelContactResult, res_lo: "WheelContactResult | None", lo: float, hi: float,
+               load_N: float, iterations: int) -> WheelContactResult:
+    """The load search's answer at a jump of Q(delta) between approaches lo and hi (mm): the side nearer the
+    load (the upper one without a lower result), NOT_CONVERGED, the message naming both sides."""
+    v_hi = vertical_load_N(res_hi)
+    v_lo = vertical_load_N(res_lo) if res_lo is not None else 0.0
+    out = res_lo if res_lo is not None and load_N - v_lo < v_hi - load_N else res_hi
+    out.status = ContactStatus.NOT_CONVERGED
+    out.iterations = max(out.iterations, iterations)
+    out.message = (f"no approach gives the wheel load {load_N:.6g} N: the vertical load jumps from {v_lo:.6g} N "
+                   f"({len(res_lo.patches) if res_lo is not None else 0} patch(es)) to {v_hi:.6g} N "
+                   f"({len(res_hi.patches)} patch(es)) at approach {0.5 * (lo + hi):.6f} mm (the contact "
+                   f"patches change there); returned: the side nearer the load, {vertical_load_N(out):.6g} N")
+    return out

@@ -353,6 +353,30 @@ def test_prescribed_load_rows_agree_with_contact_patch_by_patch(mbench, referenc
     assert flange.max_pressure_MPa / float(ref_flange["max_pressure_MPa"]) - 1 < -0.04, Y
 
 
+def test_a_load_inside_a_jump_of_the_vertical_load_says_so(mbench):
+    # Y = 5.8 mm, yaw 0.05, 80 kN: between 0.150 and 0.155 mm of approach the vertical load jumps from ~67-76 to
+    # ~91-99 kN (CONTACT's rule: the chord of tread and flank zones falls below D_SEP while their boxes stay
+    # apart across the x gap, so the turned planes snap back, docs/kvm.md "Continuity").  No approach gives
+    # 80 kN: the search must stop at the jump and say so, with the side nearer the load, not run its 60 steps
+    # and return the upper side as if it had merely been slow.
+    touch = mbench.touch_vertical_mm("right", 5.8, 0.05)
+    g = mbench.wheel(WheelsetPose(5.8, touch, 0.0, 0.05), "right")
+    res = contact.solve_wheel(g, "kvm", wheel_load_N=80_000.0)
+    assert res.status == ContactStatus.NOT_CONVERGED
+    assert "jumps from" in res.message and "no approach gives the wheel load 80000 N" in res.message
+    assert res.iterations < 60
+    delta = float(res.message.split("at approach ")[1].split(" mm")[0])
+    below = contact.solve_wheel(g, "kvm", approach_mm=delta - 1e-6)
+    above = contact.solve_wheel(g, "kvm", approach_mm=delta + 1e-6)
+    v_lo, v_hi = contact.vertical_load_N(below), contact.vertical_load_N(above)
+    assert v_lo < 80_000.0 < v_hi and v_hi - v_lo > 0.1 * 80_000.0      # a jump, not a slow convergence
+    nearer = v_lo if 80_000.0 - v_lo < v_hi - 80_000.0 else v_hi
+    assert contact.vertical_load_N(res) == pytest.approx(nearer, rel=1e-3)
+    # one side has the planes turned together, the other the tread patch back in its own plane
+    assert min(abs(p.contact_angle_rad) for p in below.patches) > 1.0
+    assert min(abs(p.contact_angle_rad) for p in above.patches) < 0.3
+
+
 def test_regions_survive_pickling_and_one_point_wheels_are_their_own_region(mbench):
     import pickle
 
