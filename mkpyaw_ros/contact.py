@@ -290,9 +290,23 @@ def solve_wheel(geom: "WheelGeometry", model: str = "mkp-yaw", *, approach_mm: f
             return WheelContactResult.empty(model, ContactStatus.INVALID_INPUT,
                                             message=f"approach {delta} mm is not finite")
         if delta <= 0.0:
-            return WheelContactResult.empty(model, ContactStatus.NO_CONTACT, approach_mm=float(delta))
-        return run(geom, float(delta), material=material, **options)
-    return _solve_for_load(run, geom, float(wheel_load_N), material, load_rtol, max_iter, model, options)
+            return _with_geometry_message(
+                WheelContactResult.empty(model, ContactStatus.NO_CONTACT, approach_mm=float(delta)), geom)
+        return _with_geometry_message(run(geom, float(delta), material=material, **options), geom)
+    return _with_geometry_message(
+        _solve_for_load(run, geom, float(wheel_load_N), material, load_rtol, max_iter, model, options), geom)
+
+
+def _with_geometry_message(res: WheelContactResult, geom: "WheelGeometry") -> WheelContactResult:
+    """``res`` carrying the geometry's warning (``geom.message`` of a valid geometry: flange climbing, the
+    contact beyond the steepest flange point, docs/geometry.md) after its own message, so that it reaches the
+    published WheelContact and the recorded session; a result with the same text already is left."""
+    note = getattr(geom, "message", "") or ""
+    if note and note not in res.message:
+        res.message = f"{res.message}; {note}" if res.message else note
+    return res
+
+
 #: the load search's bracket width (mm of approach) below which it stops: an approach this close to the other
 #: side that still misses the load lies at a jump of the vertical load (``_solve_for_load``)
 LOAD_BRACKET_MM = 1e-9

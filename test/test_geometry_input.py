@@ -63,6 +63,21 @@ def test_past_flange_contact_is_out_of_range(geo, Y):
 def test_flange_climbing_is_flagged_before_derailment(geo):
     g = geo.wheel(geo.rigid_contact(8.0, 0.0), "right")
     assert g.status == ContactStatus.FLANGE_CONTACT and "climbing" in g.message
+    # the warning reaches the result (and so the published WheelContact and the recorded session) of every
+    # model, with its force; a load search's own message keeps it too
+    rc = geo.rigid_contact(8.0, 0.0)
+    g = geo.wheel(WheelsetPose(rc.lateral_mm, rc.vertical_mm + 0.08, rc.roll_rad, rc.yaw_rad), "right")
+    assert g.status == ContactStatus.FLANGE_CONTACT and "climbing" in g.message and g.approach_mm > 0.0
+    for model in ("mkp-yaw", "mkp-yaw-3d", "kp", "hertz", "kvm"):
+        res = solve_wheel(g, model)
+        assert res.status == ContactStatus.FLANGE_CONTACT and res.normal_force_N > 0.0, model
+        assert res.message == g.message, model
+    res = solve_wheel(g, "mkp-yaw-3d", wheel_load_N=50e3)
+    assert g.message in res.message and res.normal_force_N > 0.0
+    # a wheel below the steepest flange point has no message
+    rc = geo.rigid_contact(6.4, 0.0)
+    g = geo.wheel(WheelsetPose(rc.lateral_mm, rc.vertical_mm + 0.08, rc.roll_rad, rc.yaw_rad), "right")
+    assert g.status == ContactStatus.FLANGE_CONTACT and g.message == "" and solve_wheel(g, "mkp-yaw-3d").message == ""
 
 
 def test_wheelset_off_the_track_and_absurd_angles(geo):
