@@ -154,6 +154,18 @@ def test_results_equal_the_library_for_the_same_pose(sess):
         assert out.left.side == out.left.SIDE_LEFT and out.right.side == out.right.SIDE_RIGHT
 
 
+def test_flange_climbing_is_published_with_its_warning(sess):
+    # Y = 8 mm: the right wheel's contact lies beyond the steepest flange point at a face still steeper than
+    # 45 deg: computed, FLANGE_CONTACT, and the geometry's warning in the published message
+    p = _nominal(sess, 8.0, 0.0)
+    out = sess.send("ws1", *pose_to_ros(p))
+    exp = sess.expected(p)
+    _assert_wheel_equal(out.right, exp["right"])
+    assert out.right.status == ContactStatus.FLANGE_CONTACT and out.right.normal_force > 1e4
+    assert "climbing the flange" in out.right.message and out.right.message == exp["right"].message
+    assert out.left.message == ""
+
+
 def test_wrench_per_wheel_matches_the_contact_message(sess):
     sess.client.spin_until(lambda: len(sess.wrench[("ws1", "right")]) >= len(sess.got["ws1"]), 5, "wrenches")
     for side in ("left", "right"):
