@@ -290,18 +290,19 @@ def solve_wheel(geom: "WheelGeometry", model: str = "mkp-yaw", *, approach_mm: f
             return WheelContactResult.empty(model, ContactStatus.INVALID_INPUT,
                                             message=f"approach {delta} mm is not finite")
         if delta <= 0.0:
-            return _with_geometry_message(
-                WheelContactResult.empty(model, ContactStatus.NO_CONTACT, approach_mm=float(delta)), geom)
-        return _with_geometry_message(run(geom, float(delta), material=material, **options), geom)
-    return _with_geometry_message(
-        _solve_for_load(run, geom, float(wheel_load_N), material, load_rtol, max_iter, model, options), geom)
+            out = WheelContactResult.empty(model, ContactStatus.NO_CONTACT, approach_mm=float(delta))
+        else:
+            out = run(geom, float(delta), material=material, **options)
+    else:
+        out = _solve_for_load(run, geom, float(wheel_load_N), material, load_rtol, max_iter, model, options)
+    return _with_geometry_message(out, geom)
 
 
 def _with_geometry_message(res: WheelContactResult, geom: "WheelGeometry") -> WheelContactResult:
     """``res`` carrying the geometry's warning (``geom.message`` of a valid geometry: flange climbing, the
     contact beyond the steepest flange point, docs/geometry.md) after its own message, so that it reaches the
     published WheelContact and the recorded session; a result with the same text already is left."""
-    note = getattr(geom, "message", "") or ""
+    note = geom.message or ""
     if note and note not in res.message:
         res.message = f"{res.message}; {note}" if res.message else note
     return res
