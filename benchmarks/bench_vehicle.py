@@ -14,13 +14,16 @@ contact, 40 poses); in a vehicle step wheelset j is 10 poses further on the cycl
   PoseStamped in, 12000 messages out per second) and vehicle topic (1000 PoseArray in, 1000 VehicleContact
   out): lost, median / p99 latency (publish to receipt of the answer; for the wheelset topics per pose),
   on the vehicle topic the node's own time per step (VehicleContact.computation_time, median / p99), the
-  load average before each run;
+  load average before each run; where SCHED_FIFO is permitted, also the vehicle topic with the node's
+  threads under SCHED_FIFO 50 (what ``realtime.priority: 50`` gives, docs/ros.md "Real-time scheduling") and
+  with the node's and this process's (the simulator's publisher and receiver) threads under it; the
+  scheduling is switched between the runs from here, so one node serves every kind, in turn;
 - both on the hunting cycle and on bench_ros's one served pose (every wheelset; the table path's ceiling);
 - the highest sustained vehicle-step rate of the process on each pose set (ramp; no loss, median <= 20 ms;
   and the highest with p99 <= 2 ms).
 
-Usage: ``nice -n 5 .venv/bin/python benchmarks/bench_vehicle.py [--quick]`` (~8 min on 2 cores; ``--quick``
-~1.5 min); ``main(quick) -> list[dict]`` (run_all.py area "vehicle").  Timings are not pass/fail: compare
+Usage: ``nice -n 5 .venv/bin/python benchmarks/bench_vehicle.py [--quick]`` (~12 min on 2 cores; ``--quick``
+~2 min); ``main(quick) -> list[dict]`` (run_all.py area "vehicle").  Timings are not pass/fail: compare
 within one run, and read them with the load printed beside them.
 """
 from __future__ import annotations
@@ -46,6 +49,7 @@ _STAMP = struct.Struct("<iI")
 _F64 = struct.Struct("<d")
 N_WS = 4
 PHASE = 10       # wheelset j of a vehicle step is PHASE poses further on the hunting cycle
+RT_PRIORITY = 50  # SCHED_FIFO priority of the real-time runs (ros2_control's default thread_priority)
 
 
 def vehicle_templates(cfg: C.NodeConfig, cycle: bool = True, n: int = BT.CYCLE) -> list[bytes]:
@@ -225,23 +229,35 @@ def main(quick: bool = False) -> list[dict]:
     rows += _callback_us(vt, pt, 3 if quick else 10)
     for r in rows:
         print(r, flush=True)
+    kinds = ["wheelset", "vehicle"]
+    if _fifo_allowed():
+        kinds += ["vehicle, node FIFO", "vehicle, node + simulator FIFO"]
+    else:
+        print("SCHED_FIFO is not permitted here (no CAP_SYS_NICE / rtprio limit): runs with the default "
+              "scheduling only", flush=True)
     with tempfile.TemporaryDirectory() as tmp:
         b = BR._Bench(tmp, "child", 1, geometry="table")
         try:
             v = VehicleIO(b, vt)
             for label, (ptpl, vtpl) in sets.items():
                 b.templates, v.templates = ptpl, vtpl
-                for k in range(runs):               # alternating: w v v w w v ...
-                    order = ("wheelset", "vehicle") if k % 2 == 0 else ("vehicle", "wheelset")
+                for k in range(runs):               # the kinds in turn, the order rotated by one each round
+                    order = kinds[k % len(kinds):] + kinds[:k % len(kinds)]
                     for kind in order:
                         load = os.getloadavg()[0]
-                        r = b.run(N_WS, 1000.0, dur) if kind == "wheelset" else v.run(1000.0, dur)
+                        _set_policy(b.proc.pid, RT_PRIORITY if "FIFO" in kind else 0)
+                        _set_policy(os.getpid(), RT_PRIORITY if "simulator" in kind else 0)
+                        try:
+                            r = b.run(N_WS, 1000.0, dur) if kind == "wheelset" else v.run(1000.0, dur)
+                        finally:
+                            _set_policy(b.proc.pid, 0)
+                            _set_policy(os.getpid(), 0)
                         r.update(bench="vehicle", kind="run", topics=kind, poses_set=label, run=k + 1, load_1min=load,
                                  case=f"4 ws x 1 kHz, recording child, {kind} topics, {label}, run {k + 1}",
                                  target_met=bool(r["lost"] == 0 and r["latency_p99_ms"] <= 2.0))
                         rows.append(r)
                         node = (f", in the node {r['computation_median_ms']:.2f} / {r['computation_p99_ms']:.2f} ms"
-                                if kind == "vehicle" else "")
+                                if kind != "wheelset" else "")
                         print(f"{label}, run {k + 1} {kind:8s}: lost {r['lost']}/{r['sent']}, "
                               f"median {r['latency_median_ms']:.2f} ms, p99 {r['latency_p99_ms']:.2f} ms{node} "
                               f"(load {load:.2f})", flush=True)
@@ -252,7 +268,7 @@ def main(quick: bool = False) -> list[dict]:
         finally:
             b.close()
     for label in sets:
-        s = {k: _summary(rows, k, label) for k in ("wheelset", "vehicle")}
+        s = {k: _summary(rows, k, label) for k in kinds}
         rows += list(s.values())
         rows.append({"bench": "vehicle", "case": f"ratios vehicle / wheelset topics, {label} (same invocation, "
                      "same node)",
@@ -260,7 +276,43 @@ def main(quick: bool = False) -> list[dict]:
                      "run_median_median": s["vehicle"]["median_of_run_medians_ms"]
                      / s["wheelset"]["median_of_run_medians_ms"],
                      "load_start": start, "load_end": BT._uptime()})
+        for k in kinds[2:]:
+            rows.append({"bench": "vehicle", "case": f"ratios {k} / vehicle (default scheduling), {label}",
+                         "run_p99_median": s[k]["median_of_run_p99_ms"] / s["vehicle"]["median_of_run_p99_ms"],
+                         "run_median_median": s[k]["median_of_run_medians_ms"]
+                         / s["vehicle"]["median_of_run_medians_ms"]})
     return rows
+
+
+def _fifo_allowed() -> bool:
+    """Whether this process may put threads under SCHED_FIFO (tried on a short-lived thread of its own)."""
+    import threading
+
+    ok: list[bool] = []
+
+    def probe() -> None:
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(RT_PRIORITY))
+            ok.append(True)
+        except PermissionError:
+            ok.append(False)
+
+    t = threading.Thread(target=probe)
+    t.start()
+    t.join()
+    return ok[0]
+
+
+def _set_policy(pid: int, priority: int) -> None:
+    """Every thread of process ``pid`` under SCHED_FIFO ``priority`` (0: SCHED_OTHER), as the node's
+    ``realtime.priority`` does at start-up (ros/realtime.py; test/test_ros_realtime.py checks the node's):
+    switched from outside here so that one node serves every kind of run, alternating."""
+    policy, param = (os.SCHED_FIFO, os.sched_param(priority)) if priority else (os.SCHED_OTHER, os.sched_param(0))
+    for t in os.listdir(f"/proc/{pid}/task"):
+        try:
+            os.sched_setscheduler(int(t), policy, param)
+        except ProcessLookupError:
+            pass
 
 
 def _ramp(v: VehicleIO, rates: tuple, ramp_s: float, label: str) -> dict:

@@ -60,4 +60,8 @@ mkpyaw_contact_node:
       markers_period: 0.0                   # s, at most one MarkerArray per wheelset per period (0: every pose)
       diagnostics_period: 1.0               # s, diagnostic_msgs/DiagnosticArray on /diagnostics
     workers: 1                              # node processes the wheelsets are split over (docs/ros.md, Performance)
+    realtime:                               # scheduling of the node process (start-up only; docs/ros.md, Real-time)
+      priority: 0                           # SCHED_FIFO 1-99 for every thread (0: default scheduling); CAP_SYS_NICE
+      cpu_affinity: []                      # CPU indices the node's threads run on ([]: as started)
+      required: false                       # true: refuse to start if not applicable (false: warn, run on)
     record_path: ""                         # non-empty: record the session to this MCAP file (docs/recording.md)

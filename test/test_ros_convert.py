@@ -150,6 +150,13 @@ def test_config_defaults_file_is_valid_and_si():
     ({"wheelset": {"nominal_radius_m": 0.01}}, "wheelset.nominal_radius_m must be >= 0.1"),
     ({"qos": {"history": "keep_some"}}, "qos.history"),
     ({"limits": {"approach": 0.0}}, "limits.approach"),
+    ({"realtime": {"priority": 100}}, "realtime.priority must be an integer"),
+    ({"realtime": {"priority": -1}}, "realtime.priority must be an integer"),
+    ({"realtime": {"priority": 5.0}}, "realtime.priority must be an integer"),
+    ({"realtime": {"cpu_affinity": [0, -1]}}, "realtime.cpu_affinity must be a list of CPU indices"),
+    ({"realtime": {"cpu_affinity": [True]}}, "realtime.cpu_affinity must be a list of CPU indices"),
+    ({"realtime": {"cpu_affinity": 1}}, "realtime.cpu_affinity must be a list of CPU indices"),
+    ({"realtime": {"required": "yes"}}, "realtime.required must be true or false"),
 ])
 def test_config_rejects_with_reason(change, words):
     with pytest.raises(C.ConfigError, match=words):

@@ -62,13 +62,15 @@ DEFAULTS: dict[str, Any] = {
     "record_path": "",
     "record_mode": "process",        # process: a child `mkpyaw record` (own core); thread: inside the node
     "record_nice": 0,                # the child recorder's niceness above the node's (0-19)
+    "realtime": {"priority": 0, "cpu_affinity": [], "required": False},  # SCHED_FIFO / CPUs of the node process
 }
 
 #: Parameters that only take effect at start-up (topics, QoS): a runtime change is rejected.
 STARTUP_ONLY = ("geometry", "table.cache_dir", "wheelsets.ids", "wheelsets.pose_topics", "vehicle.pose_topic",
                 "output_namespace",
                 "qos.reliability", "qos.durability", "qos.history", "qos.depth", "publish.wrench", "publish.markers",
-                "record_path", "record_mode", "record_nice", "workers")
+                "record_path", "record_mode", "record_nice", "workers",
+                "realtime.priority", "realtime.cpu_affinity", "realtime.required")
 
 
 #: Numeric parameters: (description, lower bound, upper bound, lower bound excluded).  The one source
@@ -102,6 +104,8 @@ NUMERIC: dict[str, tuple[str, float, float, bool]] = {
     "record_nice": ("niceness the child recorder (record_mode process) runs at above the node's: under CPU "
                     "contention the node goes first, the recorder's queues take up the lag (start-up only)",
                     0, 19, False),
+    "realtime.priority": ("SCHED_FIFO priority of every thread of the node process (1-99; 0 = the default "
+                          "scheduling); needs CAP_SYS_NICE or an rtprio limit (start-up only)", 0, 99, False),
 }
 
 #: Descriptions of the other parameters (docs/ros.md, "Parameters").
@@ -126,6 +130,10 @@ DESCRIPTIONS: dict[str, str] = {
     "publish.markers": "MarkerArray of the patches (start-up only)",
     "record_path": "non-empty: record the session to this MCAP file (start-up only)",
     "record_mode": "process | thread (start-up only)",
+    "realtime.cpu_affinity": "CPU indices every thread of the node process runs on; [] = the CPUs it was "
+                             "started with (start-up only)",
+    "realtime.required": "true: refuse to start when realtime.priority / realtime.cpu_affinity cannot be applied; "
+                         "false: log a warning and run with the default scheduling (start-up only)",
 }
 
 
@@ -341,7 +349,7 @@ class NodeConfig:
         _choice(flat, "qos.reliability", RELIABILITY)
         _choice(flat, "qos.durability", DURABILITY)
         _choice(flat, "qos.history", HISTORY)
-        for name in ("qos.depth", "workers", "record_nice"):
+        for name in ("qos.depth", "workers", "record_nice", "realtime.priority"):
             v = flat[name]
             lo, hi = NUMERIC[name][1:3]
             if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
@@ -352,7 +360,12 @@ class NodeConfig:
                 _checked(flat, name)
         _checked(flat, "publish.diagnostics_period")
         _checked(flat, "publish.markers_period")
-        for b in ("publish.wrench", "publish.markers"):
+        cpus = flat["realtime.cpu_affinity"]
+        if not isinstance(cpus, (list, tuple)) or not all(isinstance(c, int) and not isinstance(c, bool) and c >= 0
+                                                          for c in cpus):
+            raise ConfigError(f"realtime.cpu_affinity must be a list of CPU indices (integers >= 0; [] = every "
+                              f"CPU the node was started with), got {cpus!r}")
+        for b in ("publish.wrench", "publish.markers", "realtime.required"):
             if not isinstance(flat[b], bool):
                 raise ConfigError(f"{b} must be true or false, got {flat[b]!r}")
         _choice(flat, "record_mode", ("process", "thread"))

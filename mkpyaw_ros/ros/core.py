@@ -31,6 +31,7 @@ from ..engine.convert import SIDES, pose_check, rejected_wheel, wheel_to_si
 from ..engine.contact_engine import ContactEngine, check_model_options
 from ..engine.fast_path import FastPath, cache_dir
 from .diagnostics import DiagnosticsReport
+from .realtime import RealtimeError, apply_realtime
 from .vehicle import VehicleState, VehicleStep, readable_header
 
 NODE_NAME = "mkpyaw_contact_node"
@@ -122,6 +123,7 @@ class ContactCore(VehicleStep, DiagnosticsReport):
     _table: Any = None      # the contact table of the set-up (kept across runtime changes of model / mode)
     _active = True          # the lifecycle node is active only between activate and deactivate
     _message_info = False
+    realtime_text = "off (default scheduling)"   # what ``_apply_realtime`` did (diagnostics value ``realtime``)
 
     # -- parameters --------------------------------------------------------------------------------
     def _declare_parameters(self, config_defaults: Optional[dict[str, Any]]) -> None:
@@ -165,6 +167,20 @@ class ContactCore(VehicleStep, DiagnosticsReport):
             return (f"geometry table (contact table {self.fast.how} in {seconds:.2f} s, "
                     f"{self.fast.table.nbytes / 1e6:.1f} MB; poses it does not serve: the general path)")
         return f"geometry direct (general path for every pose: {why})"
+
+    def _apply_realtime(self) -> None:
+        """``realtime.*``: SCHED_FIFO priority and CPUs for every thread of this process (ros/realtime.py).
+        Not applicable: a warning (log, diagnostics), or with ``realtime.required`` a ``RealtimeError``."""
+        rt = self.cfg.raw["realtime"]
+        res = apply_realtime(int(rt["priority"]), [int(c) for c in rt["cpu_affinity"]])
+        self.realtime_text = res.text
+        if res.applied:
+            if rt["priority"] or rt["cpu_affinity"]:
+                self.get_logger().info(f"real-time scheduling: {res.text}")  # type: ignore[attr-defined]
+            return
+        if rt["required"]:
+            raise RealtimeError(f"realtime.required: {res.text}")
+        self.get_logger().warning(f"real-time scheduling {res.text}; running with the default scheduling")  # type: ignore[attr-defined]
 
     def _init_state(self, own: list[int]) -> None:
         """Per-wheelset state of the wheelsets this process serves (indices into ``wheelset_ids``)."""

@@ -82,7 +82,7 @@ class DiagnosticsReport:
             "computation_median_ms": 1e3 * c50, "computation_p99_ms": 1e3 * c99,
             "latency_stamp_to_publish_median_ms": 1e3 * l50,
             "latency_stamp_to_publish_p99_ms": 1e3 * l99,
-            "model": self.cfg.model, "mode": self.cfg.mode}
+            "model": self.cfg.model, "mode": self.cfg.mode, "realtime": self.realtime_text}
         values.update({f"status_{k.lower()}": v for k, v in st.status_counts.items()})
         ds.values = [KeyValue(key=k, value=(f"{v:.6g}" if isinstance(v, float) else str(v))) for k, v in values.items()]
         st.period_count = st.period_bad = 0

@@ -45,6 +45,7 @@ class LifecycleContactNode(ContactCore, ContactServices, LifecycleNode):
                 raise C.ConfigError("the lifecycle node serves every wheelset itself and does not record: "
                                     "workers must be 1 and record_path empty (use mkpyaw record)")
             self._build_engine()
+            self._apply_realtime()
         except SETUP_ERRORS as exc:
             self.get_logger().error(f"configure failed: {exc}")
             return TransitionCallbackReturn.FAILURE

@@ -27,6 +27,7 @@ from ..engine import config as C
 from ..engine.contact_engine import ContactEngine
 from . import workers as W
 from .core import NODE_NAME, SETUP_ERRORS, ContactCore, qos_from_config, runtime_parameter
+from .realtime import RealtimeError
 from .services import ContactServices
 
 __all__ = ["ContactNode", "NODE_NAME", "main", "qos_from_config"]
@@ -75,6 +76,13 @@ class ContactNode(ContactCore, ContactServices, Node):
         self._start_recorder()
         if len(groups) > 1:  # after the recorder: the workers wait until it has matched their outputs
             self._start_workers(groups[1:])
+        try:  # after the children: the recorder keeps the default scheduling, each worker applies its own
+            self._apply_realtime()
+        except RealtimeError:
+            self.stop_workers()
+            if self.recorder is not None:
+                self.recorder.close()
+            raise
         self.get_logger().info("subscribed to " + ", ".join(self.cfg.pose_topics))
 
     def _start_recorder(self) -> None:
