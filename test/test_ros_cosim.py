@@ -414,6 +414,8 @@ def test_lifecycle_node_configure_activate_deactivate_cleanup(tmp_path):
 
     dom = T.unique_domain_id()
     raw = T.node_config(["ws1"], "lc")
+    allowed = sorted(os.sched_getaffinity(0))
+    raw["realtime"] = {"priority": 0, "cpu_affinity": [allowed[-1]], "required": True}  # applied by configure
     path = T.write_config(str(tmp_path / "lc.yaml"), raw)
     log = str(tmp_path / "lc.log")
     proc = T.spawn("mkpyaw_ros.ros.node", ["--config", path, "--lifecycle"], dom, log)
@@ -433,7 +435,13 @@ def test_lifecycle_node_configure_activate_deactivate_cleanup(tmp_path):
 
         assert call(GetState, "get_state", GetState.Request()).current_state.label == "unconfigured"
         assert n.count_subscribers("/lc/ws1/pose") == 0
+
+        def cpus():
+            return {tuple(sorted(os.sched_getaffinity(int(t)))) for t in os.listdir(f"/proc/{proc.pid}/task")}
+
+        assert cpus() == {tuple(allowed)}
         transition(Transition.TRANSITION_CONFIGURE)
+        assert cpus() == {(allowed[-1],)}
         eng = ContactEngine(C.NodeConfig.from_dict(raw), warm_up=False)
         pose = _pose(*pose_to_ros(eng.nominal_pose(1.0, 0.0, 0.05)), 10**9)
         req = ComputeContact.Request(wheelset_ids=["ws1"], poses=[pose])
