@@ -66,6 +66,9 @@ def apply_realtime(priority: int, cpus: Sequence[int]) -> RealtimeResult:
     """
     if not priority and not cpus:
         return RealtimeResult(True, "off (default scheduling)")
+    if not (hasattr(os, "sched_setscheduler") and os.path.isdir("/proc/self/task")):
+        return RealtimeResult(False, "not applied: SCHED_FIFO and per-thread CPU affinity need Linux "
+                                     "(sched_setscheduler, /proc/self/task)")
     tids = thread_ids()
     done: list[str] = []
     if cpus:
