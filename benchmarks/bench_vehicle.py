@@ -20,10 +20,11 @@ contact, 40 poses); in a vehicle step wheelset j is 10 poses further on the cycl
   scheduling is switched between the runs from here, so one node serves every kind, in turn;
 - both on the hunting cycle and on bench_ros's one served pose (every wheelset; the table path's ceiling);
 - the highest sustained vehicle-step rate of the process on each pose set (ramp; no loss, median <= 20 ms;
-  and the highest with p99 <= 2 ms).
+  and the highest with p99 <= 2 ms), with the default scheduling and (where permitted) with the node and
+  this process under SCHED_FIFO.
 
-Usage: ``nice -n 5 .venv/bin/python benchmarks/bench_vehicle.py [--quick]`` (~12 min on 2 cores; ``--quick``
-~2 min); ``main(quick) -> list[dict]`` (run_all.py area "vehicle").  Timings are not pass/fail: compare
+Usage: ``nice -n 5 .venv/bin/python benchmarks/bench_vehicle.py [--quick]`` (~14 min on 2 cores; ``--quick``
+~2.5 min); ``main(quick) -> list[dict]`` (run_all.py area "vehicle").  Timings are not pass/fail: compare
 within one run, and read them with the load printed beside them.
 """
 from __future__ import annotations
@@ -265,6 +266,15 @@ def main(quick: bool = False) -> list[dict]:
                 v.templates = vtpl
                 rows.append(_ramp(v, rates, ramp_s, label))
                 print(rows[-1], flush=True)
+                if len(kinds) > 2:   # the same ramp with the node and the simulator under SCHED_FIFO
+                    _set_policy(b.proc.pid, RT_PRIORITY)
+                    _set_policy(os.getpid(), RT_PRIORITY)
+                    try:
+                        rows.append(_ramp(v, rates, ramp_s, label + ", node + simulator FIFO"))
+                    finally:
+                        _set_policy(b.proc.pid, 0)
+                        _set_policy(os.getpid(), 0)
+                    print(rows[-1], flush=True)
         finally:
             b.close()
     for label in sets:
