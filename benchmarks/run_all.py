@@ -17,8 +17,8 @@ import traceback
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-AREAS = ["profiles", "geometry", "kvm", "models", "kernel", "hotpath", "table", "table_accuracy", "ros", "table_node",
-         "vehicle", "batch", "startup"]
+AREAS = ["profiles", "geometry", "kvm", "models", "kernel", "hotpath", "hotpath_grid", "table", "table_accuracy", "ros",
+         "table_node", "vehicle", "batch", "startup"]
 
 
 def _load(area: str):
