@@ -45,6 +45,8 @@ def test_workers_split_wheelsets_follow_parameters_and_record_everything(tmp_pat
     raw = T.node_config(IDS, "wk")
     raw["workers"] = 2
     raw["record_path"] = str(tmp_path / "w.mcap")
+    allowed = sorted(os.sched_getaffinity(0))
+    raw["realtime"] = {"priority": 0, "cpu_affinity": [allowed[-1]], "required": True}  # every worker applies it
     log = str(tmp_path / "node.log")
     proc = T.spawn("mkpyaw_ros.ros.node", ["--config", T.write_config(str(tmp_path / "n.yaml"), raw)], dom, log)
     cl = T.RosClient(dom)
@@ -56,7 +58,24 @@ def test_workers_split_wheelsets_follow_parameters_and_record_everything(tmp_pat
         cl.spin_until(lambda: all(p.get_subscription_count() >= 2 for p in pubs.values())
                       and all(s.get_publisher_count() >= 1 for s in subs), 90, "leader, worker and recorder")
         # wa, wc on the leader; wb on the worker process (round-robin split)
-        assert len(_pids_of_workers(proc.pid)) == 2  # the worker and the recorder
+        kids = _pids_of_workers(proc.pid)
+        assert len(kids) == 2  # the worker and the recorder
+        # realtime.cpu_affinity: on every thread of the leader and of the worker (which applies it at the end of
+        # its start-up, just after subscribing); the recorder keeps every CPU
+        def affinities() -> dict[tuple[int, bool], set]:
+            out = {}
+            for pid in [proc.pid, *kids]:
+                rec = b"record" in open(f"/proc/{pid}/cmdline", "rb").read()
+                out[(pid, rec)] = {tuple(sorted(os.sched_getaffinity(int(t)))) for t in os.listdir(f"/proc/{pid}/task")}
+            return out
+
+        def applied() -> bool:
+            return all(v == {tuple(allowed) if rec else (allowed[-1],)} for (_, rec), v in affinities().items())
+
+        t_end = time.monotonic() + 20.0
+        while not applied() and time.monotonic() < t_end:
+            time.sleep(0.05)
+        assert applied(), affinities()
         eng = ContactEngine(C.NodeConfig.from_dict(raw), warm_up=False)
         poses = [eng.nominal_pose(lat, yaw, 0.1) for lat, yaw in ((0.0, 0.0), (3.0, 0.004), (-2.0, -0.003))]
         stamp = time.time_ns()
