@@ -29,12 +29,14 @@ within one run, and read them with the load printed beside them.
 """
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import struct
 import sys
 import tempfile
 import time
+from collections.abc import Iterator
 
 import numpy as np
 
@@ -45,6 +47,7 @@ import bench_ros as BR  # noqa: E402
 import bench_table_node as BT  # noqa: E402
 from mkpyaw_ros.engine import config as C  # noqa: E402
 from mkpyaw_ros.engine.convert import pose_to_ros  # noqa: E402
+from mkpyaw_ros.ros.realtime import set_policy, thread_ids  # noqa: E402
 
 _STAMP = struct.Struct("<iI")
 _F64 = struct.Struct("<d")
@@ -246,13 +249,9 @@ def main(quick: bool = False) -> list[dict]:
                     order = kinds[k % len(kinds):] + kinds[:k % len(kinds)]
                     for kind in order:
                         load = os.getloadavg()[0]
-                        _set_policy(b.proc.pid, RT_PRIORITY if "FIFO" in kind else 0)
-                        _set_policy(os.getpid(), RT_PRIORITY if "simulator" in kind else 0)
-                        try:
+                        with _scheduling(b.proc.pid, RT_PRIORITY if "FIFO" in kind else 0,
+                                         RT_PRIORITY if "simulator" in kind else 0):
                             r = b.run(N_WS, 1000.0, dur) if kind == "wheelset" else v.run(1000.0, dur)
-                        finally:
-                            _set_policy(b.proc.pid, 0)
-                            _set_policy(os.getpid(), 0)
                         r.update(bench="vehicle", kind="run", topics=kind, poses_set=label, run=k + 1, load_1min=load,
                                  case=f"4 ws x 1 kHz, recording child, {kind} topics, {label}, run {k + 1}",
                                  target_met=bool(r["lost"] == 0 and r["latency_p99_ms"] <= 2.0))
@@ -267,13 +266,8 @@ def main(quick: bool = False) -> list[dict]:
                 rows.append(_ramp(v, rates, ramp_s, label))
                 print(rows[-1], flush=True)
                 if len(kinds) > 2:   # the same ramp with the node and the simulator under SCHED_FIFO
-                    _set_policy(b.proc.pid, RT_PRIORITY)
-                    _set_policy(os.getpid(), RT_PRIORITY)
-                    try:
+                    with _scheduling(b.proc.pid, RT_PRIORITY, RT_PRIORITY):
                         rows.append(_ramp(v, rates, ramp_s, label + ", node + simulator FIFO"))
-                    finally:
-                        _set_policy(b.proc.pid, 0)
-                        _set_policy(os.getpid(), 0)
                     print(rows[-1], flush=True)
         finally:
             b.close()
@@ -313,16 +307,19 @@ def _fifo_allowed() -> bool:
     return ok[0]
 
 
-def _set_policy(pid: int, priority: int) -> None:
-    """Every thread of process ``pid`` under SCHED_FIFO ``priority`` (0: SCHED_OTHER), as the node's
-    ``realtime.priority`` does at start-up (ros/realtime.py; test/test_ros_realtime.py checks the node's):
+@contextlib.contextmanager
+def _scheduling(node_pid: int, node_priority: int, own_priority: int) -> Iterator[None]:
+    """Every thread of the node process and of this one (the simulator's publisher and receiver) under
+    SCHED_FIFO at the given priorities (0: SCHED_OTHER) for the block, SCHED_OTHER after it: what the node's
+    ``realtime.priority`` does at start-up (ros/realtime.py; test/test_ros_realtime.py checks the node's),
     switched from outside here so that one node serves every kind of run, alternating."""
-    policy, param = (os.SCHED_FIFO, os.sched_param(priority)) if priority else (os.SCHED_OTHER, os.sched_param(0))
-    for t in os.listdir(f"/proc/{pid}/task"):
-        try:
-            os.sched_setscheduler(int(t), policy, param)
-        except ProcessLookupError:
-            pass
+    set_policy(thread_ids(node_pid), node_priority)
+    set_policy(thread_ids(), own_priority)
+    try:
+        yield
+    finally:
+        set_policy(thread_ids(node_pid), 0)
+        set_policy(thread_ids(), 0)
 
 
 def _ramp(v: VehicleIO, rates: tuple, ramp_s: float, label: str) -> dict:

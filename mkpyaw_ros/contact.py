@@ -378,11 +378,12 @@ def _load_jump(res_hi: WheelContactResult, res_lo: "WheelContactResult | None", 
     load (the upper one without a lower result), NOT_CONVERGED, the message naming both sides."""
     v_hi = vertical_load_N(res_hi)
     v_lo = vertical_load_N(res_lo) if res_lo is not None else 0.0
-    out = res_lo if res_lo is not None and load_N - v_lo < v_hi - load_N else res_hi
+    lower = res_lo is not None and load_N - v_lo < v_hi - load_N
+    out = res_lo if lower and res_lo is not None else res_hi
     out.status = ContactStatus.NOT_CONVERGED
     out.iterations = max(out.iterations, iterations)
     out.message = (f"no approach gives the wheel load {load_N:.6g} N: the vertical load jumps from {v_lo:.6g} N "
                    f"({len(res_lo.patches) if res_lo is not None else 0} patch(es)) to {v_hi:.6g} N "
                    f"({len(res_hi.patches)} patch(es)) at approach {0.5 * (lo + hi):.6f} mm (the contact "
-                   f"patches change there); returned: the side nearer the load, {vertical_load_N(out):.6g} N")
+                   f"patches change there); returned: the side nearer the load, {v_lo if lower else v_hi:.6g} N")
     return out

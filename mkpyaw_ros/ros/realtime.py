@@ -19,7 +19,7 @@ from typing import Callable, Sequence
 
 from ..errors import MkpyawError
 
-__all__ = ["RealtimeError", "RealtimeResult", "apply_realtime", "thread_ids"]
+__all__ = ["RealtimeError", "RealtimeResult", "apply_realtime", "set_policy", "thread_ids"]
 
 
 class RealtimeError(MkpyawError, OSError):
@@ -41,9 +41,18 @@ class RealtimeResult:
     text: str
 
 
-def thread_ids() -> list[int]:
-    """Kernel thread ids of this process (``/proc/self/task``)."""
-    return sorted(int(t) for t in os.listdir("/proc/self/task"))
+def thread_ids(pid: int | str = "self") -> list[int]:
+    """Kernel thread ids of process ``pid`` ("self": this one) from ``/proc/<pid>/task``."""
+    return sorted(int(t) for t in os.listdir(f"/proc/{pid}/task"))
+
+
+def set_policy(tids: Sequence[int], priority: int) -> None:
+    """Threads ``tids`` under SCHED_FIFO ``priority`` (1-99), or SCHED_OTHER for 0; a thread that ended since
+    it was listed is skipped.  Raises PermissionError where SCHED_FIFO is not permitted."""
+    policy = os.SCHED_FIFO if priority else os.SCHED_OTHER
+    param = os.sched_param(priority)
+    for tid in tids:
+        _for_thread(os.sched_setscheduler, tid, policy, param)
 
 
 def apply_realtime(priority: int, cpus: Sequence[int]) -> RealtimeResult:
@@ -71,6 +80,7 @@ def apply_realtime(priority: int, cpus: Sequence[int]) -> RealtimeResult:
                                      "(sched_setscheduler, /proc/self/task)")
     tids = thread_ids()
     done: list[str] = []
+    before: dict[int, set[int]] = {}
     if cpus:
         allowed = os.sched_getaffinity(0)
         outside = sorted(set(cpus) - allowed)
@@ -83,13 +93,11 @@ def apply_realtime(priority: int, cpus: Sequence[int]) -> RealtimeResult:
         done.append(f"CPUs {sorted(set(cpus))}")
     if priority:
         try:
-            for tid in tids:
-                _for_thread(os.sched_setscheduler, tid, os.SCHED_FIFO, os.sched_param(priority))
+            set_policy(tids, priority)
         except PermissionError as exc:
-            for tid in tids:  # back to the normal policy (no thread left half-way) and the old CPUs
-                _for_thread(os.sched_setscheduler, tid, os.SCHED_OTHER, os.sched_param(0))
-                if cpus:
-                    _for_thread(os.sched_setaffinity, tid, before[tid])
+            set_policy(tids, 0)  # back to the normal policy (no thread left half-way) and the old CPUs
+            for tid in before:
+                _for_thread(os.sched_setaffinity, tid, before[tid])
             return RealtimeResult(False, f"not applied: SCHED_FIFO {priority}: {exc.strerror} (needs CAP_SYS_NICE "
                                          "or an rtprio limit >= the priority: ulimit -r, docs/ros.md)")
         done.insert(0, f"SCHED_FIFO {priority}")
