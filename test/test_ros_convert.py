@@ -157,6 +157,14 @@ def test_config_defaults_file_is_valid_and_si():
     ({"realtime": {"cpu_affinity": [True]}}, "realtime.cpu_affinity must be a list of CPU indices"),
     ({"realtime": {"cpu_affinity": 1}}, "realtime.cpu_affinity must be a list of CPU indices"),
     ({"realtime": {"required": "yes"}}, "realtime.required must be true or false"),
+    ({"realtime": {"priority": float("nan")}}, "realtime.priority must be an integer"),
+    ({"realtime": {"priority": None}}, "realtime.priority must be an integer"),
+    ({"realtime": {"priority": "50"}}, "realtime.priority must be an integer"),
+    ({"realtime": {"cpu_affinity": [float("nan")]}}, "realtime.cpu_affinity must be a list of CPU indices"),
+    ({"realtime": {"cpu_affinity": "0,1"}}, "realtime.cpu_affinity must be a list of CPU indices"),
+    ({"realtime": {"cpu_affinity": None}}, "realtime.cpu_affinity must be a list of CPU indices"),
+    ({"realtime": {"required": None}}, "realtime.required must be true or false"),
+    ({"realtime": {"typo": 1}}, "unknown parameter"),
 ])
 def test_config_rejects_with_reason(change, words):
     with pytest.raises(C.ConfigError, match=words):
