@@ -4,17 +4,21 @@ R(y) is sampled (``mkp_core.gap_radius_scale``, ``hot_plane.solve_plane``).  f i
 """
 from __future__ import annotations
 
+from typing import Optional
+
 import numpy as np
 from numba import njit
 
 from ..geometry.locus import FASTMATH   # LLVM fast-math flags that keep NaN / inf semantics
+from .workspace import mark, release, take_int
 
 
 @njit(cache=True, error_model="numpy", fastmath=FASTMATH)
-def runs_below(f: np.ndarray, level: float) -> np.ndarray:
-    """Maximal runs of f < level: rows (first index, last index, index of the minimum)."""
+def runs_below(f: np.ndarray, level: float, ws: Optional[np.ndarray] = None) -> np.ndarray:
+    """Maximal runs of f < level: rows (first index, last index, index of the minimum); in ``ws``
+    (``models.workspace``) when given."""
     n = f.shape[0]
-    out = np.empty((n, 3), np.int64)
+    out = take_int(ws, 3 * n).reshape((n, 3))
     m = 0
     i = 0
     while i < n:
@@ -37,15 +41,17 @@ def runs_below(f: np.ndarray, level: float) -> np.ndarray:
 
 @njit(cache=True, error_model="numpy", fastmath=FASTMATH)
 def basins_below(f: np.ndarray, level: float, prominence: float, merge_below: float = -np.inf,
-                 merge_span: float = np.inf) -> np.ndarray:
+                 merge_span: float = np.inf, ws: Optional[np.ndarray] = None) -> np.ndarray:
     """Basins of f < level: rows (first index, end index (exclusive), index of the minimum).  Every
     maximal run of f < level is split at the highest point between neighbouring local minima; a minimum
     whose separating maximum rises less than ``prominence`` above the shallower of the two, or stays
     below ``merge_below`` while the two minima lie fewer than ``merge_span`` grid points apart, is merged
-    into its neighbour (the deeper one is kept).  (The ``secondary`` extensions of models.mkp_solver.)"""
+    into its neighbour (the deeper one is kept).  (The ``secondary`` extensions of models.mkp_solver.)  In
+    ``ws`` (``models.workspace``) when given."""
     n = f.shape[0]
-    out = np.empty((n, 3), np.int64)
-    kept = np.empty(n, np.int64)
+    out = take_int(ws, 3 * n).reshape((n, 3))
+    mk = mark(ws)
+    kept = take_int(ws, n)
     nb = 0
     i = 0
     while i < n:
@@ -89,6 +95,7 @@ def basins_below(f: np.ndarray, level: float, prominence: float, merge_below: fl
             nb += 1
             start = e
         i = j + 1
+    release(ws, mk)
     return out[:nb]
 
 

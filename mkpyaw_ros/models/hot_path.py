@@ -22,8 +22,10 @@ profiles, flange climbing, a patch at the end of the profile data: all of them c
 region-by-region model what ``hot_regions`` does not reproduce, docs/table.md "The hot path") returns
 ``FALLBACK``: the caller then runs the general path.
 
-Nothing is allocated per pose on the Python side; inside the compiled call ``mkp_core`` allocates its
-small per-patch arrays (numba heap, reused memory).
+Nothing is allocated per pose: the Python side writes into preallocated arrays, and every temporary array of
+the compiled call (the model's patches, strips, kernel targets, levels, basins, the regions' tables) is a
+view of the side's preallocated workspace (``models.workspace``, reset at the start of each wheel;
+test_models_workspace counts the numba heap's allocations over the pose grid).
 Units inside: mm, N, MPa, rad; outputs SI (m, N, Pa) in the REP 103 track frame.
 """
 from __future__ import annotations
@@ -44,6 +46,7 @@ from .hot_plane import (FALLBACK, MAX_PATCHES, N_PATCH, N_WHEEL, RES_SIZE, W_APP
                         W_NP, W_PMAX, W_STATUS, _NO, crop_axis, solve_plane, totals)
 from .hot_regions import RETRY, kept_minima, two_regions
 from .mkp_core import (legendre_transform)
+from .workspace import HOT_PATH_WORKSPACE, reset, take, take_int
 from .wheel import RADIUS_H_MM
 
 # models that contact.solve_wheel solves region by region (as its PER_PATCH_PLANE_MODELS, a higher layer;
@@ -86,7 +89,7 @@ def _wheel(prof, rz, par, work, axis, mins, info, crop, crop2, sg, R0, h, s_clim
            tab, P0, dP, nP, F0, dF, nF, w0, wstep, seg, rmin, lb, seg_done, Y, Z, phi, psi, fixed_delta,
            eps, residual, clip, correction, yaw, xd_scaled, strip_mm, min_strips, max_strips, coupled, order,
            gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, prominence, merge_mm, gap3d, one_region, threshold,
-           min_prominence, axis_span, margin, full, res):
+           min_prominence, axis_span, margin, full, ws, res):
     """One wheel: geometry, model and SI results into res (layout W_* then N_PATCH per patch); returns 0,
     FALLBACK or RETRY (run again with ``full``: the whole profile instead of the window).  fixed_delta > 0:
     prescribed approach (mm); <= 0: the pose's penetration.  gap3d: R(y) rescaled by the table's curvature;
@@ -95,7 +98,9 @@ def _wheel(prof, rz, par, work, axis, mins, info, crop, crop2, sg, R0, h, s_clim
     ``min_prominence`` rule): two of them are solved as ``geometry.regions.regions`` does where it keeps
     them apart (``_two_regions``), more fall back.  axis_span: build the main axis only on the nodes that
     can have f below the approach (the same results to the bit; False: the whole window's axis).  margin:
-    the window's margin (mm, ``_window``)."""
+    the window's margin (mm, ``_window``).  ws: the side's workspace (``models.workspace``) of every temporary
+    array."""
+    reset(ws)
     Yk, phik, psik = sg * Y, sg * phi, sg * psi
     Zc = -R0 + Z
     par[0] = Yk
@@ -155,15 +160,15 @@ def _wheel(prof, rz, par, work, axis, mins, info, crop, crop2, sg, R0, h, s_clim
     res[W_STATUS] = _NO
     if not delta > 0.0:
         return 0
-    cj = np.empty(8, np.int64)
-    ck = np.empty(8, np.int64)
-    cw = np.empty(8)
+    cj = take_int(ws, 8)
+    ck = take_int(ws, 8)
+    cw = take(ws, 8)
     if gap3d and not cell_weights(psik, P0, dP, nP, phik, F0, dF, nF, cj, ck, cw):
         return FALLBACK
     nmin = int(info[16])
     if one_region and nmin > 1:
-        kept = np.empty(nmin, np.int64)
-        nk = kept_minima(mins, nmin, work[3, a:b], min_prominence, kept)
+        kept = take_int(ws, nmin)
+        nk = kept_minima(mins, nmin, work[3, a:b], min_prominence, kept, ws)
         if nk > 2:
             return FALLBACK
         if nk == 2:
@@ -171,7 +176,7 @@ def _wheel(prof, rz, par, work, axis, mins, info, crop, crop2, sg, R0, h, s_clim
                                 s_climb, flange_angle, phik, psik, delta, theta_k, dzc, tab, cj, ck, cw, w0, wstep,
                                 eps, residual, clip, correction, yaw, xd_scaled, strip_mm, min_strips, max_strips,
                                 coupled, order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, prominence,
-                                merge_mm, gap3d, fixed_delta > 0.0, res)
+                                merge_mm, gap3d, fixed_delta > 0.0, ws, res)
     if n == 0:
         res[W_MSG] = 1
         return 0
@@ -179,7 +184,7 @@ def _wheel(prof, rz, par, work, axis, mins, info, crop, crop2, sg, R0, h, s_clim
     npch = solve_plane(crop, n, delta, ct, st_out, sg, info[5], info[6], info[7], mins, nmin,
                         flange_angle, phik, psik, gap3d, tab, cj, ck, cw, w0, wstep, eps, residual, clip, correction,
                         yaw, xd_scaled, strip_mm, min_strips, max_strips, coupled, order, gl_t, gl_w, leg_T, E_star,
-                        t8, w8, t5, w5, t3, w3, prominence, merge_mm, res, 0)
+                        t8, w8, t5, w5, t3, w3, prominence, merge_mm, ws, res, 0)
     if npch == FALLBACK:
         return FALLBACK
     if npch == 0:
@@ -198,11 +203,12 @@ def _pad(buf, pos, align):
 
 
 @njit(cache=True, inline="always")
-def _f64(buf, pos, v, scratch):
+def _f64(buf, pos, v, scratch, b8):
+    """Append the float64 v (little-endian) through scratch (1 float64) and b8 = scratch.view(np.uint8) (one
+    view per message instead of one per value: each view is a reference count pair)."""
     scratch[0] = v
-    b = scratch.view(np.uint8)
     for i in range(8):
-        buf[pos + i] = b[i]
+        buf[pos + i] = b8[i]
     return pos + 8
 
 
@@ -216,6 +222,7 @@ def _u32(buf, pos, v):
 @njit(cache=True)
 def _encode_wheel(buf, pos, side, res, msgs, msg_off, scratch):
     """Append one WheelContact (the layout of session.cdr._wheel) from ``res``."""
+    b8 = scratch.view(np.uint8)
     buf[pos] = side
     buf[pos + 1] = int(res[W_STATUS])
     pos += 2
@@ -230,7 +237,7 @@ def _encode_wheel(buf, pos, side, res, msgs, msg_off, scratch):
     pos += 1
     pos = _pad(buf, pos, 8)
     for q in (W_APPROACH, W_N, W_FX, W_FY, W_FZ, W_PMAX):
-        pos = _f64(buf, pos, res[q], scratch)
+        pos = _f64(buf, pos, res[q], scratch, b8)
     pos = _pad(buf, pos, 4)
     npch = int(res[W_NP])
     pos = _u32(buf, pos, npch)
@@ -238,7 +245,7 @@ def _encode_wheel(buf, pos, side, res, msgs, msg_off, scratch):
         pos = _pad(buf, pos, 8)
         base = N_WHEEL + p * N_PATCH
         for q in range(13):
-            pos = _f64(buf, pos, res[base + q], scratch)
+            pos = _f64(buf, pos, res[base + q], scratch, b8)
         buf[pos] = 1 if res[base + 13] != 0.0 else 0
         pos += 1
     return pos
@@ -246,9 +253,10 @@ def _encode_wheel(buf, pos, side, res, msgs, msg_off, scratch):
 
 # the per-side state of HotPath in ONE float64 array (one argument to unbox per call instead of ~25: the
 # dispatch cost per wheelset fell from ~7 us): the parts in this order, their offsets then the sizes
-# n, nr, ns, nb (profile points, rail nodes, segments, rail blocks) in the int64 array ``lay``
+# n, nr, ns, nb (profile points, rail nodes, segments, rail blocks) in the int64 array ``lay``; "ws", the
+# workspace of the compiled step's temporary arrays (``models.workspace``), comes last and runs to the arena's end
 _PARTS = ("prof", "rz", "par", "work", "axis", "mins", "info", "crop", "seg", "rmin", "lb", "done", "sc", "res",
-          "crop2")
+          "crop2", "ws")
 _N_SC = 16     # sc: sg, R0, h, s_climb, flange_angle, P0, dP, nP, F0, dF, nF, w0, wstep, axis_span, margin,
 #                      then the count of the side's runs on the whole profile (RETRY of the window)
 
@@ -269,7 +277,7 @@ _CROP_ROWS = 7   # a cropped axis: y, x_d, f, R_w, t, y_w (``crop_axis``) and R(
 
 def _part_shapes(n: int, nr: int, ns: int, nb: int) -> tuple:
     return ((3, n), (nr,), (13,), (4, n), (6, n + 2), (n, 9), (17,), (_CROP_ROWS, n + 2), (ns, 8), (nb,), (ns,),
-            (ns,), (_N_SC,), (RES_SIZE,), (_CROP_ROWS, n + 2))
+            (ns,), (_N_SC,), (RES_SIZE,), (_CROP_ROWS, n + 2), (HOT_PATH_WORKSPACE + 1,))
 
 
 @njit(cache=True)
@@ -282,7 +290,7 @@ def _side(arena, tab, lay, Y, Z, phi, psi, fixed_delta, mp, gl_t, gl_w, leg_T, t
     coupled, gap3d, one_region = mp[8] != 0.0, mp[13] != 0.0, mp[14] != 0.0
     min_strips, max_strips, order = int(mp[6]), int(mp[7]), int(mp[9])
     residual = mp[_MP_RESIDUAL]
-    n, nr, ns, nb = lay[15], lay[16], lay[17], lay[18]
+    n, nr, ns, nb = lay[16], lay[17], lay[18], lay[19]
     o = lay
     prof = arena[o[0]:o[0] + 3 * n].reshape((3, n))
     work = arena[o[3]:o[3] + 4 * n].reshape((4, n))
@@ -292,6 +300,7 @@ def _side(arena, tab, lay, Y, Z, phi, psi, fixed_delta, mp, gl_t, gl_w, leg_T, t
     crop2 = arena[o[14]:o[14] + _CROP_ROWS * (n + 2)].reshape((_CROP_ROWS, n + 2))
     seg = arena[o[8]:o[8] + 8 * ns].reshape((ns, 8))
     sc = arena[o[12]:o[12] + _N_SC]
+    ws = arena[o[15]:]        # the workspace: the last part, to the arena's end
     r = RETRY
     for full in (False, True):
         r = _wheel(prof, arena[o[1]:o[1] + nr], arena[o[2]:o[2] + 13], work, axis, mins, arena[o[6]:o[6] + 17], crop,
@@ -299,7 +308,7 @@ def _side(arena, tab, lay, Y, Z, phi, psi, fixed_delta, mp, gl_t, gl_w, leg_T, t
                    sc[11], sc[12], seg, arena[o[9]:o[9] + nb], arena[o[10]:o[10] + ns], arena[o[11]:o[11] + ns],
                    Y, Z, phi, psi, fixed_delta, eps, residual, clip, correction, yaw, xd_scaled, strip_mm, min_strips,
                    max_strips, coupled, order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, prominence,
-                   merge_mm, gap3d, one_region, threshold, min_prominence, sc[13] != 0.0, sc[14], full,
+                   merge_mm, gap3d, one_region, threshold, min_prominence, sc[13] != 0.0, sc[14], full, ws,
                    arena[o[13]:o[13] + RES_SIZE])
         if r != RETRY:
             return r
@@ -325,7 +334,7 @@ def wheelset_step(arena_l, tab_l, arena_r, tab_r, lay, Y, Z, phi, psi, fixed_del
     if resL[W_APPROACH] * 1000.0 >= lim or resR[W_APPROACH] * 1000.0 >= lim:
         return FALLBACK
     pos = _pad(buf, pos, 8)
-    pos = _f64(buf, pos, 0.0, scratch)        # computation_time, written by the caller at the end
+    pos = _f64(buf, pos, 0.0, scratch, scratch.view(np.uint8))   # computation_time, written by the caller last
     v = seq
     for i in range(8):
         buf[pos + i] = v & 0xFF
@@ -437,6 +446,7 @@ class HotPath:
             part["par"][:] = (0.0, 0.0, 0.0, 0.0, tb.rail.y0_start_mm, tb.rail.step_mm, cg.axis_dy_mm,
                               cg.contact_threshold_mm, -1.0, -1.0, -1.0, 0.0, 0.0)
             part["seg"][:] = seg
+            part["ws"][0] = 1.0       # models.workspace: the stack top
             part["rmin"][:] = rmin
             part["sc"][:] = (-1.0 if side == "left" else 1.0, tb.R0, tb.h, tb.s_climb_mm, cg.flange_angle_rad, P0,
                              dP, nP, F0, dF, nF, w0, wstep, 1.0 if axis_span else 0.0,

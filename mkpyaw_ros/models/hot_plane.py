@@ -16,6 +16,7 @@ from ..results import ContactStatus
 from .basins import runs_below
 from .mkp_core import M_AREA, M_GAMMA, M_N, M_PMAX, M_S0, M_S1, M_YL, M_YM, M_YPM, M_YR, radius_sample_indices
 from .mkp_levels import mkp_solve_rules
+from .workspace import mark, release
 
 FALLBACK = -1
 MAX_PATCHES = 16
@@ -66,7 +67,7 @@ def crop_axis(axis, m, delta, sg, crop, edge):
 def solve_plane(crop, n, delta, ct, st_out, sg, xO, yO, zO, mins, nmin, flange_angle, phik, psik, gap3d, tab,
                  cj, ck, cw, w0, wstep, eps, residual, clip, correction, yaw, xd_scaled, strip_mm, min_strips,
                  max_strips, coupled, order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, prominence, merge_mm,
-                 res, p0, dy_merge=0.0, c0=0):
+                 ws, res, p0, dy_merge=0.0, c0=0):
     """The model in ONE contact plane (a region's cropped main axis ``crop[:, :n]``, output order, approach
     ``delta`` mm, origin (xO, yO, zO) kernel frame, angle with cos ``ct``, output sine ``st_out``): R(y)
     (for gap3d rescaled by the table's c R_w, ``mkp_core.gap_radius_scale``'s rule), ``mkp_levels.mkp_solve``
@@ -77,7 +78,8 @@ def solve_plane(crop, n, delta, ct, st_out, sg, xO, yO, zO, mins, nmin, flange_a
     of the uncropped axis the general path solves on: two minima exactly ``merge_mm`` apart are merged or not
     by the last bit of that step), else this axis' own first step.  R(y) is written into crop row 6.  c0: the
     axis starts at column c0 of ``crop`` (its rows taken as contiguous slices, which numba compiles as such;
-    ``crop[:, c0:]`` would be strided)."""
+    ``crop[:, c0:]`` would be strided).  ws: the workspace of its temporary arrays (``models.workspace``; all
+    given back on return)."""
     y = crop[0, c0:c0 + n]
     xd = crop[1, c0:c0 + n]
     f = crop[2, c0:c0 + n]
@@ -88,10 +90,11 @@ def solve_plane(crop, n, delta, ct, st_out, sg, xO, yO, zO, mins, nmin, flange_a
     for i in range(n):
         R[i] = Rw[i] / ct
     iw = 1.0 / wstep
-    runs = runs_below(f, delta if gap3d else -np.inf)     # "normal": R = R_w / cos(theta_c)
+    mk = mark(ws)
+    runs = runs_below(f, delta if gap3d else -np.inf, ws)     # "normal": R = R_w / cos(theta_c)
     for jr in range(runs.shape[0]):
         i0, i1 = runs[jr, 0], runs[jr, 1]
-        idx = radius_sample_indices(i0, i1)
+        idx = radius_sample_indices(i0, i1, ws)
         sw = 0.0
         swr = 0.0
         for q in range(idx.shape[0]):
@@ -108,9 +111,10 @@ def solve_plane(crop, n, delta, ct, st_out, sg, xO, yO, zO, mins, nmin, flange_a
     meta, strips, targets, coefs = mkp_solve_rules(y, xd, f, R, delta, eps, residual, clip, correction, yaw,
                                                    xd_scaled, strip_mm, min_strips, max_strips, coupled, order, gl_t,
                                                    gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, prominence,
-                                                   merge_mm / (dy_merge if dy_merge > 0.0 else y[1] - y[0]))
+                                                   merge_mm / (dy_merge if dy_merge > 0.0 else y[1] - y[0]), ws)
     npch = meta.shape[0]
     if p0 + npch > MAX_PATCHES:
+        release(ws, mk)
         return FALLBACK
     y0 = y[0]
     dy = y[1] - y[0]
@@ -167,6 +171,7 @@ def solve_plane(crop, n, delta, ct, st_out, sg, xO, yO, zO, mins, nmin, flange_a
         res[b + 13] = 1.0 if on_fl else 0.0
         res[b + 14] = yl
         res[b + 15] = yr
+    release(ws, mk)
     return npch
 
 
@@ -202,16 +207,14 @@ def by_force(res, npch):
 
 @njit(cache=True)
 def sort_patches(res, npch):
-    """Patches by falling normal force, stable (``contact._merge``'s order)."""
-    tmp = np.empty(N_PATCH)
+    """Patches by falling normal force, stable (``contact._merge``'s order), in place."""
     for i in range(1, npch):
         j = i
         while j > 0 and res[N_WHEEL + j * N_PATCH + 9] > res[N_WHEEL + (j - 1) * N_PATCH + 9]:
             a = N_WHEEL + j * N_PATCH
             c = a - N_PATCH
-            tmp[:] = res[a:a + N_PATCH]
-            res[a:a + N_PATCH] = res[c:c + N_PATCH]
-            res[c:c + N_PATCH] = tmp
+            for q in range(N_PATCH):
+                res[a + q], res[c + q] = res[c + q], res[a + q]
             j -= 1
 
 

@@ -28,6 +28,7 @@ from ..geometry.regions import COMBINE_GAP_ERROR, COMBINE_MM, SEPARATE_MM, SIMIL
 from .hot_plane import (FALLBACK, MAX_PATCHES, N_PATCH, N_WHEEL, by_force, crop_axis, run_span, solve_plane,  # noqa: E402
                         sort_patches, totals)
 from .basins import basins_below
+from .workspace import take, take_int
 
 _plane_gap_error = njit(cache=True)(plane_gap_error)     # the one rule, compiled
 
@@ -41,16 +42,18 @@ __all__ = ["RETRY", "two_regions", "kept_minima", "basin_cut", "interpenetration
 
 
 @njit(cache=True)
-def kept_minima(mins, nmin, dz, min_prominence, kept):
+def kept_minima(mins, nmin, dz, min_prominence, kept, ws):
     """Contact points of the geometry (``ContactGeometry._contact_points``' prominence rule): the global
     minimum, then every further minimum of ``mins`` (by rising dz, stable) whose highest dz towards every
     kept one exceeds it by ``min_prominence`` (mm).  dz and the indices mins[:, 7]: the same run.
+
+    ws: workspace of its temporary array (``models.workspace``).
 
     Returns
     -------
     int
         The number of kept points; their rows of ``mins`` in ``kept[:n]`` (in the geometry's order)."""
-    order = np.empty(nmin, np.int64)
+    order = take_int(ws, nmin)
     for r in range(nmin):
         order[r] = r
     for i in range(2, nmin):          # insertion sort of 1..nmin-1 by dz (stable, as Python's sorted)
@@ -140,19 +143,21 @@ def _zone_index(axis, m, approach, yo, ct, y):
         while q1 + 1 < m and axis[2, q1 + 1] < approach:
             q1 += 1
         zi += 1
-        ends = np.empty(2)
+        end0 = end1 = 0.0
         for e in range(2):
             i = q if e == 0 else q1
             jj = i - 1 if e == 0 else i + 1
-            yi = yo + axis[0, i] * ct
-            if jj < 0 or jj >= m:
-                ends[e] = yi
-                continue
-            yj = yo + axis[0, jj] * ct
-            pi = (approach - axis[2, i]) / ct
-            pj = (approach - axis[2, jj]) / ct
-            ends[e] = yi + (yj - yi) * pi / (pi - pj)
-        if min(ends[0], ends[1]) <= y <= max(ends[0], ends[1]):
+            v = yo + axis[0, i] * ct
+            if 0 <= jj < m:
+                yj = yo + axis[0, jj] * ct
+                pi = (approach - axis[2, i]) / ct
+                pj = (approach - axis[2, jj]) / ct
+                v = v + (yj - v) * pi / (pi - pj)
+            if e == 0:
+                end0 = v
+            else:
+                end1 = v
+        if min(end0, end1) <= y <= max(end0, end1):
             return zi
         q = q1 + 1
     return -1
@@ -230,7 +235,7 @@ def order_as_merged(res, npch, merged, fixed):
 def two_regions(prof, par, work, axis, mins, info, crop, crop2, a, b, sliced, reach, r2, sg, h, s_climb,
                  flange_angle, phik, psik, delta, theta_O, dzc_O, tab, cj, ck, cw, w0, wstep, eps, residual, clip,
                  correction, yaw, xd_scaled, strip_mm, min_strips, max_strips, coupled, order, gl_t, gl_w, leg_T,
-                 E_star, t8, w8, t5, w5, t3, w3, prominence, merge_mm, gap3d, fixed, res):
+                 E_star, t8, w8, t5, w5, t3, w3, prominence, merge_mm, gap3d, fixed, ws, res):
     """A wheel with two contact points (O = row 0 of ``mins``, the other = row r2; O's analysis in axis /
     info) at approach ``delta`` of O, as ``contact.solve_wheel`` solves it (``geometry.regions``): each
     point in its own plane (``point_geometries``: origin at its minimum, main axis over its basin up to the
@@ -239,7 +244,8 @@ def two_regions(prof, par, work, axis, mins, info, crop, crop2, a, b, sliced, re
     own MKP solve, the patches of both (by falling force, ``contact._merge``).  FALLBACK where the general
     path does something else: the regions combined (<4 mm / 4-8 mm rule) or on one interpenetration zone
     (``ZONE_REGION_MODELS``: solved in a weighted plane), a region off the profile data or climbing, a live
-    region without a patch; RETRY when a region reaches beyond the window."""
+    region without a patch; RETRY when a region reaches beyond the window.  Its arrays come from ``ws``
+    (``models.workspace``; the caller resets it per wheel)."""
     ct_O = math.cos(theta_O)
     a_O = -dzc_O * ct_O
     y_pt = (mins[0, 2], mins[r2, 2])
@@ -247,10 +253,11 @@ def two_regions(prof, par, work, axis, mins, info, crop, crop2, a, b, sliced, re
     zoned = same_zone(axis, int(info[13]), delta, info[6], theta_O, y_pt[0], y_pt[1])
     idx = (int(mins[0, 7]), int(mins[r2, 7]))
     cut = basin_cut(work[3, a:b], idx[0], idx[1])
-    rg = np.empty((2, 9))        # per region: approach, theta (kernel), origin x, y, z, crop nodes, live, axis ends
+    rg = take(ws, 18).reshape((2, 9))   # per region: approach, theta (kernel), origin x, y, z, crop nodes, live,
+    #                                     axis ends
     ct_s, st_s = math.cos(theta_O), math.sin(theta_O)
-    rm = np.empty((2, 9))        # per region: its minimum (the one contact point of its geometry)
-    edges = np.empty((2, 4))
+    rm = take(ws, 18).reshape((2, 9))   # per region: its minimum (the one contact point of its geometry)
+    edges = take(ws, 8).reshape((2, 4))
     if par[11] != 0.0:       # each region's axis where f_r < delta_r: dz below dzc_O + delta / cos(theta_O)
         par[11] = 2.0
         par[12] = dzc_O + delta / ct_O
@@ -297,7 +304,8 @@ def two_regions(prof, par, work, axis, mins, info, crop, crop2, a, b, sliced, re
             return _one_plane(prof, par, work, axis, mins, info, crop, a, b, sliced, r2, sg, rg, flange_angle, phik,
                               psik, delta, theta_O, dzc_O, tab, cj, ck, cw, w0, wstep, eps, residual, clip,
                               correction, yaw, xd_scaled, strip_mm, min_strips, max_strips, coupled, order, gl_t,
-                              gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, prominence, merge_mm, gap3d, fixed, res)
+                              gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, prominence, merge_mm, gap3d, fixed, ws,
+                              res)
     for k in range(2):
         if rg[k, 6] != 0.0 and rg[k, 5] <= 0.0:
             return FALLBACK     # a separate region's run reaches its basin's end (the general path: a message)
@@ -315,7 +323,7 @@ def two_regions(prof, par, work, axis, mins, info, crop, crop2, a, b, sliced, re
                             sg, rg[k, 2], rg[k, 3], rg[k, 4], rm[k:k + 1], 1, flange_angle, phik, psik, gap3d, tab,
                             cj, ck, cw, w0, wstep, eps, residual, clip, correction, yaw, xd_scaled, strip_mm,
                             min_strips, max_strips, coupled, order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3,
-                            prominence, merge_mm, res, p)
+                            prominence, merge_mm, ws, res, p)
         if npch <= 0:          # FALLBACK, or a live region without a patch (the general path's message)
             return FALLBACK
         p += npch
@@ -327,16 +335,17 @@ def two_regions(prof, par, work, axis, mins, info, crop, crop2, a, b, sliced, re
 
 
 @njit(cache=True)
-def _merge_span_matters(f, level, merge_below, prominence, merge_mm, dy):
+def _merge_span_matters(f, level, merge_below, prominence, merge_mm, dy, ws):
     """Whether the coupled rule's basins of ``f`` (``basins.basins_below`` at ``level``) hang on the last
     bits of the axis step ``dy`` (mm) its merge span ``merge_mm / dy`` is counted in: two minima exactly
     that many nodes apart (the span is compared with whole node counts, so the spans just below and just
-    above cover every step that rounds to ``dy``).  False without the coupled rule (``prominence`` 0)."""
+    above cover every step that rounds to ``dy``).  False without the coupled rule (``prominence`` 0).  ws: the
+    workspace of the basins (``models.workspace``)."""
     if not prominence > 0.0:
         return False
     span = merge_mm / dy
-    lo = basins_below(f, level, prominence, merge_below, span * (1.0 - MERGE_SPAN_REL))
-    hi = basins_below(f, level, prominence, merge_below, span * (1.0 + MERGE_SPAN_REL))
+    lo = basins_below(f, level, prominence, merge_below, span * (1.0 - MERGE_SPAN_REL), ws)
+    hi = basins_below(f, level, prominence, merge_below, span * (1.0 + MERGE_SPAN_REL), ws)
     if lo.shape[0] != hi.shape[0]:
         return True
     for i in range(lo.shape[0]):
@@ -350,7 +359,7 @@ def _merge_span_matters(f, level, merge_below, prominence, merge_mm, dy):
 def _one_plane(prof, par, work, axis, mins, info, crop, a, b, sliced, r2, sg, rg, flange_angle, phik, psik, delta,
                theta_O, dzc_O, tab, cj, ck, cw, w0, wstep, eps, residual, clip, correction, yaw, xd_scaled, strip_mm,
                min_strips, max_strips, coupled, order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, prominence,
-               merge_mm, gap3d, fixed, res):
+               merge_mm, gap3d, fixed, ws, res):
     """Two regions the <4 mm / 4-8 mm rule combines (``regions._combined`` with O a member): ONE solve in O's
     plane on O's main axis restricted to the members' basins (``rg[:, 7:9]``: their axis ends in O's plane),
     at the approach ``regions.region_approach_mm`` gives the group; flange flags from both contact points.
@@ -362,7 +371,7 @@ def _one_plane(prof, par, work, axis, mins, info, crop, a, b, sliced, r2, sg, rg
     cannot know, the step its first node gives the coupled rule's merge span, must not matter
     (``_merge_span_matters``).  Anything else on a window: RETRY (the whole profile).  With the crop, O's axis
     is built only where f < d can lie (``locus._node_span``), the whole of it only when the crop is not
-    inside the limits on the whole profile."""
+    inside the limits on the whole profile.  Its arrays come from ``ws`` (``models.workspace``)."""
     ct_O = math.cos(theta_O)
     a_O = -dzc_O * ct_O
     d = a_O + (delta - a_O) * ct_O / ct_O       # region_approach_mm of the group (same plane as O)
@@ -377,7 +386,7 @@ def _one_plane(prof, par, work, axis, mins, info, crop, a, b, sliced, r2, sg, rg
             v = sg * rg[k, 7 + e]
             lo = min(lo, v)
             hi = max(hi, v)
-    spans = np.empty((2, 3))
+    spans = take(ws, 6).reshape((2, 3))
     n = nvar = 0
     for whole in (False, True):
         # O's axis again: with the group crop first only where f < d can lie (``locus._node_span`` at d in
@@ -428,7 +437,7 @@ def _one_plane(prof, par, work, axis, mins, info, crop, a, b, sliced, r2, sg, rg
         ia = max(ia - GROUP_CROP_NODES, 0)
         ib = min(ib + GROUP_CROP_NODES, n - 1)
         if sliced and not (inside and not _merge_span_matters(crop[2, ia:ib + 1], d, eps * d, prominence,
-                                                              merge_mm, spans[0, 2])):
+                                                              merge_mm, spans[0, 2], ws)):
             return RETRY
         if found and ia >= s0 and ib < s1:
             for v in range(2):
@@ -436,18 +445,18 @@ def _one_plane(prof, par, work, axis, mins, info, crop, a, b, sliced, r2, sg, rg
             if nvar == 2 and (spans[1, 2] == spans[0, 2] or sliced):
                 nvar = 1        # (sliced: the step does not matter, _merge_span_matters)
             break
-    pts = np.empty((2, 9))
+    pts = take(ws, 18).reshape((2, 9))
     pts[0, :] = mins[0, :]
     pts[1, :] = mins[r2, :]
     st_out = math.sin(sg * theta_O)
-    ref = np.empty(MAX_PATCHES + 1)
+    ref = take(ws, MAX_PATCHES + 1)
     npch = 0
     for var in range(nvar):
         i0, i1 = int(spans[var, 0]), int(spans[var, 1])
         npch = solve_plane(crop, i1 - i0, d, ct_O, st_out, sg, info[5], info[6], info[7], pts, 2, flange_angle, phik,
                            psik, gap3d, tab, cj, ck, cw, w0, wstep, eps, residual, clip, correction, yaw, xd_scaled,
                            strip_mm, min_strips, max_strips, coupled, order, gl_t, gl_w, leg_T, E_star, t8, w8, t5,
-                           w5, t3, w3, prominence, merge_mm, res, 0, spans[var, 2], i0)
+                           w5, t3, w3, prominence, merge_mm, ws, res, 0, spans[var, 2], i0)
         if npch <= 0:
             return FALLBACK
         if var == 0:

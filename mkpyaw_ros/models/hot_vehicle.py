@@ -57,7 +57,7 @@ def wheelsets_into(arena_l, tab_l, arena_r, tab_r, lay, fixed_delta, mp, gl_t, g
         if m == FALLBACK:
             return k
         t = monotonic_s()
-        _f64(buf, end + ((4 - end) % 8), t - t_prev, scratch)      # WheelsetContact.computation_time
+        _f64(buf, end + ((4 - end) % 8), t - t_prev, scratch, scratch.view(np.uint8))   # its computation_time
         resL = arena_l[lay[0, 13]:lay[0, 13] + RES_SIZE]
         resR = arena_r[lay[1, 13]:lay[1, 13] + RES_SIZE]
         out[k, 0] = t - t_prev

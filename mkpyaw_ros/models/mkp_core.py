@@ -8,6 +8,7 @@ check that both agree.  Called through ``models.mkp_solver``; the levels beyond 
 from __future__ import annotations
 
 import math
+from typing import Optional
 
 import numpy as np
 from numba import njit
@@ -17,6 +18,7 @@ from ..geometry.gap import x_curvature
 from ..geometry.locus import FASTMATH
 from .basins import runs_below
 from .kernel import GAUSS, strip_integral
+from .workspace import take_int, take_zeros
 
 # meta columns of one patch
 (M_YL, M_YR, M_YM, M_ALPHA, M_GAMMA, M_YBL, M_YBR, M_N, M_PMAX, M_YPM, M_AREA, M_TOUCH, M_S0, M_S1, M_T0, M_T1,
@@ -83,18 +85,19 @@ _INVK = 1.0 / np.maximum(np.arange(64, dtype=np.float64), 1.0)   # 1/k for the L
 
 
 @njit(cache=True, error_model="numpy", fastmath=FASTMATH)
-def _legval(coef, t):
-    """Legendre series sum c_k P_k(t)."""
-    n = coef.shape[0]
+def _legval_row(coefs, r, t):
+    """Legendre series sum c_k P_k(t) of row r of coefs (no row view: each view is a reference count pair
+    inside the callers' loops)."""
+    n = coefs.shape[1]
     p0 = 1.0
-    s = coef[0]
+    s = coefs[r, 0]
     if n == 1:
         return s
     p1 = t
-    s += coef[1] * p1
+    s += coefs[r, 1] * p1
     for k in range(2, n):
         p2 = ((2 * k - 1) * t * p1 - (k - 1) * p0) * _INVK[k]
-        s += coef[k] * p2
+        s += coefs[r, k] * p2
         p0, p1 = p1, p2
     return s
 
@@ -139,12 +142,13 @@ def run_ends(y: np.ndarray, f: np.ndarray, k: int, delta: float) -> tuple:
 def mkp_patches(y: np.ndarray, xd: np.ndarray, f: np.ndarray, R: np.ndarray, delta: float, eps: float,
                 clip: bool, correction: bool, yaw: bool, xd_scaled: bool, strip_mm: float, min_strips: int,
                 max_strips: int, coupled: bool, order: int, gl_t: np.ndarray, gl_w: np.ndarray, leg_T: np.ndarray,
-                E_star: float, t8, w8, t5, w5, t3, w3, lev: np.ndarray):
+                E_star: float, t8, w8, t5, w5, t3, w3, lev: np.ndarray, ws: Optional[np.ndarray] = None):
     """The patches of ``mkp_core`` without their force, area and p_max (``mkp_finish``): the intervals below
     the level, the corrected half-lengths (Eqs. (25), (A1)-(A6)), the strips, the kernel sums I at the targets
     (Eq. (35)), the pressure factors q and the Legendre series of I.  What the levels' rules need to measure a
     solution's displacement (``mkp_levels``) before they decide whether to keep it.  Same arguments and
-    returns as ``mkp_core``, the meta columns M_N, M_PMAX, M_YPM and M_AREA left 0."""
+    returns as ``mkp_core``, the meta columns M_N, M_PMAX, M_YPM and M_AREA left 0.  The arrays come from ``ws``
+    (``models.workspace``) when it is given; the caller's mark gives them back."""
     n = y.shape[0]
     y0 = y[0]
     dy = y[1] - y[0]
@@ -152,8 +156,8 @@ def mkp_patches(y: np.ndarray, xd: np.ndarray, f: np.ndarray, R: np.ndarray, del
     level0 = eps * delta
     uselev = lev.shape[0] == n
     # 1. intervals where f < eps*delta (or f < lev)
-    starts = np.empty(n, np.int64)
-    ends = np.empty(n, np.int64)
+    starts = take_int(ws, n)
+    ends = take_int(ws, n)
     npch = 0
     i = 0
     while i < n:
@@ -168,13 +172,13 @@ def mkp_patches(y: np.ndarray, xd: np.ndarray, f: np.ndarray, R: np.ndarray, del
         else:
             i += 1
     ntp = gl_t.shape[0]
-    meta = np.zeros((npch, N_META))
+    meta = take_zeros(ws, npch * N_META).reshape((npch, N_META))
     cap = max_strips              # strips per patch at most (a fixed count: exactly that, see nst below)
     if strip_mm <= 0.0:
         cap = min(max(int(-strip_mm), min_strips), max_strips)
-    strips = np.zeros((npch * cap, 5))
-    targets = np.zeros((npch * ntp, 3))
-    coefs = np.zeros((npch, ntp))
+    strips = take_zeros(ws, npch * cap * 5).reshape((npch * cap, 5))
+    targets = take_zeros(ws, npch * ntp * 3).reshape((npch * ntp, 3))
+    coefs = take_zeros(ws, npch * ntp).reshape((npch, ntp))
     ns = 0
     nt = 0
     kp = 0
@@ -350,7 +354,7 @@ def mkp_finish(y: np.ndarray, f: np.ndarray, R: np.ndarray, delta: float, clip: 
                         for k in range(ntp):
                             Iq += coefs[p, k] * _PSUB[row, k]
                     else:
-                        Iq = _legval(coefs[p], (2.0 * yq - (ylp + yrp)) / (yrp - ylp))
+                        Iq = _legval_row(coefs, p, (2.0 * yq - (ylp + yrp)) / (yrp - ylp))
                     if Iq > 0.0 and dwr > 0.0:
                         pq = math.pi * E_star * dwr * a / Iq
                         if pq > pmax:
@@ -365,13 +369,14 @@ def mkp_finish(y: np.ndarray, f: np.ndarray, R: np.ndarray, delta: float, clip: 
 def mkp_core(y: np.ndarray, xd: np.ndarray, f: np.ndarray, R: np.ndarray, delta: float, eps: float,
              clip: bool, correction: bool, yaw: bool, xd_scaled: bool, strip_mm: float, min_strips: int,
              max_strips: int, coupled: bool, order: int, gl_t: np.ndarray, gl_w: np.ndarray, leg_T: np.ndarray,
-             E_star: float, t8, w8, t5, w5, t3, w3, lev: np.ndarray):
+             E_star: float, t8, w8, t5, w5, t3, w3, lev: np.ndarray, ws: Optional[np.ndarray] = None):
     """The MKP patches of one main axis (``mkp_patches``) with their force, area and p_max (``mkp_finish``).
-    lev: per-point virtual-penetration level (empty: eps*delta everywhere, the paper).
+    lev: per-point virtual-penetration level (empty: eps*delta everywhere, the paper).  ws: workspace of the
+    returned arrays (``models.workspace``; None: allocated).
     Returns (meta[np, 17], strips[ns, 5] = (lo, hi, eta, a, xd), targets[nt, 3] = (ty, I, q), coef[np, nt_p])."""
     meta, strips, targets, coefs = mkp_patches(y, xd, f, R, delta, eps, clip, correction, yaw, xd_scaled, strip_mm,
                                                min_strips, max_strips, coupled, order, gl_t, gl_w, leg_T, E_star,
-                                               t8, w8, t5, w5, t3, w3, lev)
+                                               t8, w8, t5, w5, t3, w3, lev, ws)
     mkp_finish(y, f, R, delta, clip, gl_w, E_star, meta, strips, targets, coefs)
     return meta, strips, targets, coefs
 
@@ -380,10 +385,11 @@ N_RADIUS_SAMPLES = 7   # points per run of f < delta where the x-curvature of th
 
 
 @njit(cache=True, error_model="numpy", fastmath=FASTMATH)
-def radius_sample_indices(i0: int, i1: int) -> np.ndarray:
-    """The distinct grid indices i0 + round(k (i1 - i0) / 6), k = 0..6, of a run [i0, i1]."""
+def radius_sample_indices(i0: int, i1: int, ws: Optional[np.ndarray] = None) -> np.ndarray:
+    """The distinct grid indices i0 + round(k (i1 - i0) / 6), k = 0..6, of a run [i0, i1] (in ``ws``,
+    ``models.workspace``, when given)."""
     n = N_RADIUS_SAMPLES
-    out = np.empty(n, np.int64)
+    out = take_int(ws, n)
     m = 0
     for k in range(n):
         i = i0 + (2 * k * (i1 - i0) + (n - 1)) // (2 * (n - 1))

@@ -6,24 +6,28 @@ the residual-level rule for one basin (``residual_interpenetration``, decision 1
 """
 from __future__ import annotations
 
+from typing import Optional
+
 import numpy as np
 from numba import njit
 
 from ..geometry.locus import FASTMATH
 from .basins import basins_below
 from .kernel import strip_displacement, strip_integral
-from .mkp_core import M_S0, M_S1, M_YL, M_YM, M_YR, _interp_u, _legval, mkp_core, mkp_finish, mkp_patches, run_ends
+from .mkp_core import M_S0, M_S1, M_YL, M_YM, M_YR, _interp_u, _legval_row, mkp_core, mkp_finish, mkp_patches, run_ends
+from .workspace import mark, release, take, take_zeros
 
 
 @njit(cache=True, error_model="numpy", fastmath=FASTMATH)
 def strip_weights(meta: np.ndarray, strips: np.ndarray, coefs: np.ndarray, y: np.ndarray, f: np.ndarray,
-                  delta: float) -> np.ndarray:
+                  delta: float, ws: Optional[np.ndarray] = None) -> np.ndarray:
     """Per strip of a solution of ``mkp_core`` the weight w_j = (delta - f(eta_j)) / I(eta_j) (dimensionless,
     I from the patch's Legendre series) with which ``strip_displacement`` gives the displacement (mm) its
-    pressure causes: u = sum_j w_j S_j (Eq. (32)-(33), E* cancels); 0 where I <= 0 or delta <= f."""
+    pressure causes: u = sum_j w_j S_j (Eq. (32)-(33), E* cancels); 0 where I <= 0 or delta <= f.  In ``ws``
+    (``models.workspace``) when given."""
     y0 = y[0]
     idy = 1.0 / (y[1] - y[0])
-    w = np.zeros(strips.shape[0])
+    w = take_zeros(ws, strips.shape[0])
     for k in range(meta.shape[0]):
         yl = meta[k, M_YL]
         yr = meta[k, M_YR]
@@ -34,7 +38,7 @@ def strip_weights(meta: np.ndarray, strips: np.ndarray, coefs: np.ndarray, y: np
                 t = -1.0
             elif t > 1.0:
                 t = 1.0
-            I = _legval(coefs[k], t)
+            I = _legval_row(coefs, k, t)
             dwr = delta - _interp_u(y0, idy, f, eta)
             if I > 0.0 and dwr > 0.0:
                 w[j] = dwr / I
@@ -43,29 +47,39 @@ def strip_weights(meta: np.ndarray, strips: np.ndarray, coefs: np.ndarray, y: np
 
 @njit(cache=True, error_model="numpy", fastmath=FASTMATH)
 def coupled_levels(y, xd, f, R, delta, eps, clip, correction, yaw, xd_scaled, strip_mm, min_strips, max_strips,
-                   order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, bas):
+                   order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, bas, ws=None):
     """Per-point levels of secondary="coupled" for the basins ``bas`` (>= 2 rows of ``basins_below``):
     docs/model-notes.md decision 10 (pass 1 = the primary basin alone with eps*delta, then
-    level f_o + eps (delta - u_p - f_o) on every other basin; empty array when pass 1 has no patch)."""
+    level f_o + eps (delta - u_p - f_o) on every other basin; empty array when pass 1 has no patch).  The
+    levels in ``ws`` (``models.workspace``) when given, pass 1's arrays given back."""
     n = y.shape[0]
     kprim = 0
     for k in range(bas.shape[0]):
         if f[bas[k, 2]] < f[bas[kprim, 2]]:
             kprim = k
-    lev = np.full(n, -np.inf)
+    lev = take(ws, n)
+    lev[:] = -np.inf
+    mk = mark(ws)
     for i in range(bas[kprim, 0], bas[kprim, 1]):
         lev[i] = eps * delta
     # pass 1 needs its strips and Legendre series only, not its force or p_max
     meta, strips, targets, coefs = mkp_patches(y, xd, f, R, delta, eps, clip, correction, yaw, xd_scaled, strip_mm,
                                                min_strips, max_strips, True, order, gl_t, gl_w, leg_T, E_star,
-                                               t8, w8, t5, w5, t3, w3, lev)
+                                               t8, w8, t5, w5, t3, w3, lev, ws)
     if meta.shape[0] == 0:
-        return np.zeros(0)
-    lo = np.ascontiguousarray(strips[:, 0])
-    hi = np.ascontiguousarray(strips[:, 1])
-    a = np.ascontiguousarray(strips[:, 3])
-    xs = np.ascontiguousarray(strips[:, 4])
-    w = strip_weights(meta, strips, coefs, y, f, delta)
+        release(ws, mk)
+        return lev[:0]
+    ns = strips.shape[0]
+    lo = take(ws, ns)
+    hi = take(ws, ns)
+    a = take(ws, ns)
+    xs = take(ws, ns)
+    for j in range(ns):
+        lo[j] = strips[j, 0]
+        hi[j] = strips[j, 1]
+        a[j] = strips[j, 3]
+        xs[j] = strips[j, 4]
+    w = strip_weights(meta, strips, coefs, y, f, delta, ws)
     for k in range(bas.shape[0]):
         if k == kprim:
             continue
@@ -77,6 +91,7 @@ def coupled_levels(y, xd, f, R, delta, eps, clip, correction, yaw, xd_scaled, st
         if d_i > fo:
             for i in range(bas[k, 0], bas[k, 1]):
                 lev[i] = fo + eps * (d_i - fo)
+    release(ws, mk)
     return lev
 
 
@@ -93,7 +108,7 @@ RESIDUAL_TOLERANCE = 0.05
 @njit(cache=True, error_model="numpy", fastmath=FASTMATH)
 def residual_interpenetration(y: np.ndarray, xd: np.ndarray, f: np.ndarray, delta: float, meta: np.ndarray,
                               strips: np.ndarray, coefs: np.ndarray, yaw: bool, order: int, t8, w8, t5, w5, t3,
-                              w3, tol: float) -> float:
+                              w3, tol: float, ws: Optional[np.ndarray] = None) -> float:
     """The largest residual interpenetration r = delta - f(y) - u(y) (mm) outside the patches of a
     ``mkp_core`` solution (patches in ascending y) less ``tol`` (mm): u is the displacement their MKP pressure
     causes at (x_d(y), y) (``strip_weights``, ``strip_displacement``), sampled at the fractions RESIDUAL_AT
@@ -101,7 +116,7 @@ def residual_interpenetration(y: np.ndarray, xd: np.ndarray, f: np.ndarray, delt
     f < delta around the outer patches' minima; -inf when no interval is left.  r > 0: the surfaces still
     overlap there after the patches' deformation (docs/model-notes.md, decision 11).  Exact where the result
     is > 0; a point whose partial sum already shows r <= max(tol, the largest r so far) is left there (the
-    result is then <= 0 or another point's)."""
+    result is then <= 0 or another point's).  Its weights in ``ws`` (``models.workspace``) when given."""
     n = y.shape[0]
     y0 = y[0]
     idy = 1.0 / (y[1] - y[0])
@@ -112,14 +127,14 @@ def residual_interpenetration(y: np.ndarray, xd: np.ndarray, f: np.ndarray, delt
     if k1 != k0:
         ends_r = run_ends(y, f, k1, delta)[1]
     best = -np.inf
-    w = np.zeros(0)
+    w = take(ws, 0)
     for g in range(npch + 1):
         e = meta[0, M_YL] if g == 0 else meta[g - 1, M_YR]     # from the patch edge ...
         d = ends_l if g == 0 else (ends_r if g == npch else meta[g, M_YL])    # ... outward
         if not (d < e if g == 0 else d > e):
             continue
         if w.shape[0] == 0:
-            w = strip_weights(meta, strips, coefs, y, f, delta)
+            w = strip_weights(meta, strips, coefs, y, f, delta, ws)
         ns = strips.shape[0]
         for t in RESIDUAL_AT:
             q = e + (d - e) * t
@@ -144,7 +159,8 @@ def residual_interpenetration(y: np.ndarray, xd: np.ndarray, f: np.ndarray, delt
 def mkp_solve(y: np.ndarray, xd: np.ndarray, f: np.ndarray, R: np.ndarray, delta: float, eps: float,
               residual: float, clip: bool, correction: bool, yaw: bool, xd_scaled: bool, strip_mm: float,
               min_strips: int, max_strips: int, coupled: bool, order: int, gl_t: np.ndarray, gl_w: np.ndarray,
-              leg_T: np.ndarray, E_star: float, t8, w8, t5, w5, t3, w3, lev: np.ndarray):
+              leg_T: np.ndarray, E_star: float, t8, w8, t5, w5, t3, w3, lev: np.ndarray,
+              ws: Optional[np.ndarray] = None):
     """``mkp_core`` with the residual-level rule (decision 11 of docs/model-notes.md; an extension of the
     paper, ``residual`` = its gain, 0 = off = the paper): when the patches lie at the uniform level eps*delta
     (one basin; ``coupled_levels``' per-basin levels stay as they are) and their pressure leaves the
@@ -152,17 +168,21 @@ def mkp_solve(y: np.ndarray, xd: np.ndarray, f: np.ndarray, R: np.ndarray, delta
     the excess r, mm), they are solved again at the level eps (delta + residual r) (eps capped at 1): the
     virtual penetration is raised by eps times the overlap the patches' deformation does not relieve.  Same
     returns as ``mkp_core``.  The first solution's force, area and p_max (``mkp_finish``) are computed only
-    when it is kept (the same numbers; a re-solved pose saves them)."""
+    when it is kept (the same numbers; a re-solved pose saves them).  ws: workspace of the returned arrays
+    (``models.workspace``; None: allocated); a discarded first solution's arrays are given back (``lev`` must
+    lie below them)."""
+    mk = mark(ws)
     meta, strips, targets, coefs = mkp_patches(y, xd, f, R, delta, eps, clip, correction, yaw, xd_scaled, strip_mm,
                                                min_strips, max_strips, coupled, order, gl_t, gl_w, leg_T, E_star,
-                                               t8, w8, t5, w5, t3, w3, lev)
+                                               t8, w8, t5, w5, t3, w3, lev, ws)
     if residual > 0.0 and lev.shape[0] == 0 and meta.shape[0] > 0:
         r = residual_interpenetration(y, xd, f, delta, meta, strips, coefs, yaw, order, t8, w8, t5, w5, t3, w3,
-                                      RESIDUAL_TOLERANCE * delta)
+                                      RESIDUAL_TOLERANCE * delta, ws)
         if r > 0.0:
             e2 = min(eps * (1.0 + residual * r / delta), 1.0)
+            release(ws, mk)
             return mkp_core(y, xd, f, R, delta, e2, clip, correction, yaw, xd_scaled, strip_mm, min_strips,
-                            max_strips, coupled, order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, lev)
+                            max_strips, coupled, order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, lev, ws)
     mkp_finish(y, f, R, delta, clip, gl_w, E_star, meta, strips, targets, coefs)
     return meta, strips, targets, coefs
 
@@ -172,18 +192,19 @@ def mkp_solve_rules(y: np.ndarray, xd: np.ndarray, f: np.ndarray, R: np.ndarray,
                     residual: float, clip: bool, correction: bool, yaw: bool, xd_scaled: bool, strip_mm: float,
                     min_strips: int, max_strips: int, coupled: bool, order: int, gl_t: np.ndarray,
                     gl_w: np.ndarray, leg_T: np.ndarray, E_star: float, t8, w8, t5, w5, t3, w3, prominence: float,
-                    merge_steps: float):
+                    merge_steps: float, ws: Optional[np.ndarray] = None):
     """``mkp_solve`` after the levels of secondary="coupled" when prominence > 0 (mm; ``basins_below`` with
     minima closer than ``merge_steps`` grid steps and a barrier below eps*delta merged, then ``coupled_levels``
-    for two basins or more); prominence 0: the paper's one level.  Same returns as ``mkp_core``."""
-    lev = np.zeros(0)
+    for two basins or more); prominence 0: the paper's one level.  Same returns as ``mkp_core``, in ``ws``
+    (``models.workspace``) when given."""
+    lev = take(ws, 0)
     if prominence > 0.0:   # secondary="coupled" (decision 10)
-        bas = basins_below(f, delta, prominence, eps * delta, merge_steps)
+        bas = basins_below(f, delta, prominence, eps * delta, merge_steps, ws)
         if bas.shape[0] > 1:
             lev = coupled_levels(y, xd, f, R, delta, eps, clip, correction, yaw, xd_scaled, strip_mm, min_strips,
-                                 max_strips, order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, bas)
+                                 max_strips, order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, bas, ws)
     return mkp_solve(y, xd, f, R, delta, eps, residual, clip, correction, yaw, xd_scaled, strip_mm, min_strips,
-                     max_strips, coupled, order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, lev)
+                     max_strips, coupled, order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, lev, ws)
 
 
 __all__ = ["coupled_levels", "mkp_solve", "mkp_solve_rules", "residual_interpenetration", "strip_weights",
