@@ -16,7 +16,9 @@ from typing import Optional
 import numpy as np
 from numba import njit
 
-#: elements of a hot-path wheel's workspace (8 bytes each: 256 KiB); a wheel uses a few thousand
+#: elements of a hot-path wheel's workspace (8 bytes each: 256 KiB); a wheel's peak use is 4096-8192 (S1002,
+#: Car7216, hollow 0.72, mkp-yaw-3d, Y = -8 ... 8 mm, psi 0 ... 0.05, approach 0.08 and 0.3 mm: no allocation
+#: with 8192, some with 4096; the index arrays of a group's whole restricted axis dominate), so 4x that
 #: (``test_models_workspace``: the hot path allocates nothing over the paper's pose grid with this size)
 HOT_PATH_WORKSPACE = 32768
 
