@@ -30,6 +30,7 @@ def profile_pose(model: str = "mkp-yaw-3d") -> dict:
         and "model" (one ``mkp_core.mkp_core`` call on that crop: one patch, the paper's eps, 16 strips, 8
         targets; the coupled rule adds no levels there).
     """
+    import inspect
     import math
 
     import numpy as np
@@ -53,10 +54,12 @@ def profile_pose(model: str = "mkp-yaw-3d") -> dict:
     crop[3] = crop[3] / math.cos(g.theta_c_rad)
     leg = MC.legendre_transform(8)
     no_levels = np.zeros(0)
+    # trees before 2026-12-25 pass the kernel's six Gauss arrays down the chain (bench_kernel's --old-tree worker)
+    gauss = tuple(MC.GAUSS) if "t8" in inspect.signature(MC.mkp_core.py_func).parameters else ()
 
     def one_patch() -> object:
         return MC.mkp_core(*crop, 0.08, EPSILON_MKP, True, True, True, False, -16.0, 1, 200, True, 5, *leg,
-                           STEEL.E_star_MPa, *MC.GAUSS, no_levels)
+                           STEEL.E_star_MPa, *gauss, no_levels)
 
     return {"cg": cg, "tg": tg, "hp": HotPath(tg, model), "pose": pose,
             "P": (pose.lateral_mm, pose.vertical_mm, pose.roll_rad, pose.yaw_rad), "crop": crop, "model": one_patch}

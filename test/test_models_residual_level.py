@@ -16,7 +16,6 @@ from mkpyaw_ros.geometry.track import TrackSetup, parse_cant
 from mkpyaw_ros.models import mkp_core, mkp_levels, mkp_yaw_3d
 from mkpyaw_ros.models.hot_path import W_N, HotPath
 from mkpyaw_ros.materials import STEEL
-from mkpyaw_ros.models.kernel import GAUSS
 from mkpyaw_ros.models.mkp_solver import _legendre
 from mkpyaw_ros.models.wheel import ModelOptionError
 from mkpyaw_ros.profiles.core import load_rail, load_wheel
@@ -78,10 +77,10 @@ def test_residual_is_measured_outside_the_patch(s1002):
         ax = s1002.wheel(s1002.rigid_contact(Y, 0.0), "right").main_axis
         meta, strips, _, coefs = mkp_core.mkp_core(
             ax.y_mm, ax.xd_mm, ax.f_mm, np.array(ax.R_mm), DELTA, 0.5, True, True, True, False, -16.0, 1, 200,
-            True, 5, *_legendre(8), STEEL.E_star_MPa, *GAUSS, np.zeros(0))
+            True, 5, *_legendre(8), STEEL.E_star_MPa, np.zeros(0))
         assert meta.shape[0] == 1
         out[Y] = mkp_levels.residual_interpenetration(ax.y_mm, ax.xd_mm, ax.f_mm, DELTA, meta, strips, coefs, True,
-                                                    5, *GAUSS, 0.0)
+                                                    5, 0.0)
     assert out[1.5] > 0.008 and out[4.0] < mkp_levels.RESIDUAL_TOLERANCE * DELTA
 
 
@@ -92,7 +91,7 @@ def test_split_solve_is_the_whole_solve(s1002):
     for Y, resolves in ((1.5, True), (4.0, False)):
         ax = s1002.wheel(s1002.rigid_contact(Y, 0.0), "right").main_axis
         a = (ax.y_mm, ax.xd_mm, ax.f_mm, np.array(ax.R_mm), DELTA)
-        o = (True, True, True, False, -16.0, 1, 200, True, 5, *_legendre(8), STEEL.E_star_MPa, *GAUSS, np.zeros(0))
+        o = (True, True, True, False, -16.0, 1, 200, True, 5, *_legendre(8), STEEL.E_star_MPa, np.zeros(0))
         part = mkp_core.mkp_patches(*a, 0.5, *o)
         assert part[0].shape[0] == 1 and part[0][0, mkp_core.M_N] == 0.0 and part[0][0, mkp_core.M_PMAX] == 0.0
         mkp_core.mkp_finish(a[0], a[2], a[3], DELTA, True, _legendre(8)[1], STEEL.E_star_MPa, *part)
@@ -100,7 +99,7 @@ def test_split_solve_is_the_whole_solve(s1002):
         for x, y in zip(part, whole):
             np.testing.assert_allclose(x, y, rtol=1e-14, atol=0.0)
         solved = mkp_levels.mkp_solve(*a, 0.5, 1.0, *o)
-        r = mkp_levels.residual_interpenetration(*a[:3], DELTA, part[0], part[1], part[3], True, 5, *GAUSS,
+        r = mkp_levels.residual_interpenetration(*a[:3], DELTA, part[0], part[1], part[3], True, 5,
                                                  mkp_levels.RESIDUAL_TOLERANCE * DELTA)
         assert (r > 0.0) == resolves
         level = min(0.5 * (1.0 + r / DELTA), 1.0) if resolves else 0.5
@@ -114,7 +113,7 @@ def test_split_solve_of_an_axis_without_patches():
     # the empty solution
     y = np.arange(-5.0, 5.0 + 1e-9, 0.05)
     a = (y, np.zeros_like(y), np.full_like(y, 0.5), np.full_like(y, 430.0), 0.08)
-    o = (True, True, True, False, -16.0, 1, 200, True, 5, *_legendre(8), STEEL.E_star_MPa, *GAUSS, np.zeros(0))
+    o = (True, True, True, False, -16.0, 1, 200, True, 5, *_legendre(8), STEEL.E_star_MPa, np.zeros(0))
     part = mkp_core.mkp_patches(*a, 0.5, *o)
     assert part[0].shape[0] == 0 and part[1].shape[0] == 0
     mkp_core.mkp_finish(y, a[2], a[3], 0.08, True, _legendre(8)[1], STEEL.E_star_MPa, *part)

@@ -14,7 +14,6 @@ from numba import njit
 from mkpyaw_ros.geometry.contact_geometry import ContactGeometry
 from mkpyaw_ros.materials import STEEL
 from mkpyaw_ros.models import mkp_core, mkp_levels, mkp_solver
-from mkpyaw_ros.models.kernel import GAUSS
 from mkpyaw_ros.models.mkp_solver import _legendre
 from mkpyaw_ros.models.workspace import mark, new_workspace, release, take, take_int, take_zeros
 from mkpyaw_ros.profiles.core import load_rail, load_wheel
@@ -63,7 +62,7 @@ def test_model_solve_in_a_workspace_equals_the_allocating_one():
     for Y, psi, two_levels in ((1.5, 0.0, False), (5.25, 0.03, True), (4.75, 0.0, True), (3.0, 0.02, False)):
         ax = cg.wheel(cg.rigid_contact(Y, psi), "right").main_axis
         a = (ax.y_mm, ax.xd_mm, ax.f_mm, np.array(ax.R_mm), 0.08, 0.5, 1.0, True, True, True, False, -16.0, 1, 200,
-             True, 5, *_legendre(8), STEEL.E_star_MPa, *GAUSS, mkp_solver.COUPLED_PROMINENCE_MM, 0.0)
+             True, 5, *_legendre(8), STEEL.E_star_MPa, mkp_solver.COUPLED_PROMINENCE_MM, 0.0)
         ref = mkp_levels.mkp_solve_rules(*a)
         assert (len(set(ref[0][:, mkp_core.M_LEV])) > 1) == two_levels
         for size in (1 << 15, 40):

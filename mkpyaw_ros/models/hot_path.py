@@ -41,7 +41,6 @@ from numba import njit
 from ..geometry.locus import wheel_analysis
 from ..geometry.locus_window import fill_range, rail_block_min, segment_stats, window_scan
 from ..geometry.table_kernel import cell_weights
-from .kernel import GAUSS
 from .hot_plane import (FALLBACK, MAX_PATCHES, N_PATCH, N_WHEEL, RES_SIZE, W_APPROACH, W_FX, W_FY, W_FZ, W_MSG, W_N,
                         W_NP, W_PMAX, W_STATUS, _NO, crop_axis, solve_plane, totals)
 from .hot_regions import RETRY, kept_minima, two_regions
@@ -56,7 +55,6 @@ MESSAGES = (b"", b"no gap below eps*delta on the main axis")   # W_MSG indices
 # constants of the compiled step (numba freezes global arrays into the code: nothing to unbox per call)
 _MSGS = np.frombuffer(b"".join(MESSAGES), np.uint8).copy()
 _MSG_OFF = np.cumsum([0] + [len(m) for m in MESSAGES]).astype(np.int64)
-_T8, _W8, _T5, _W5, _T3, _W3 = GAUSS
 
 
 # the window keeps the profile points with dz <= min + max(approach, threshold) / cos(theta_0) + this margin
@@ -88,7 +86,7 @@ def _window(prof, rz, par, work, seg, rmin, lb, done, fixed_delta, margin, deep)
 def _wheel(prof, rz, par, work, axis, mins, info, crop, crop2, sg, R0, h, s_climb, flange_angle,
            tab, P0, dP, nP, F0, dF, nF, w0, wstep, seg, rmin, lb, seg_done, Y, Z, phi, psi, fixed_delta,
            eps, residual, clip, correction, yaw, xd_scaled, strip_mm, min_strips, max_strips, coupled, order,
-           gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, prominence, merge_mm, gap3d, one_region, threshold,
+           gl_t, gl_w, leg_T, E_star, prominence, merge_mm, gap3d, one_region, threshold,
            min_prominence, axis_span, margin, full, ws, res):
     """One wheel: geometry, model and SI results into res (layout W_* then N_PATCH per patch); returns 0,
     FALLBACK or RETRY (run again with ``full``: the whole profile instead of the window).  fixed_delta > 0:
@@ -175,7 +173,7 @@ def _wheel(prof, rz, par, work, axis, mins, info, crop, crop2, sg, R0, h, s_clim
             return two_regions(prof, par, work, axis, mins, info, crop, crop2, a, b, sliced, reach, kept[1], sg, h,
                                 s_climb, flange_angle, phik, psik, delta, theta_k, dzc, tab, cj, ck, cw, w0, wstep,
                                 eps, residual, clip, correction, yaw, xd_scaled, strip_mm, min_strips, max_strips,
-                                coupled, order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, prominence,
+                                coupled, order, gl_t, gl_w, leg_T, E_star, prominence,
                                 merge_mm, gap3d, fixed_delta > 0.0, ws, res)
     if n == 0:
         res[W_MSG] = 1
@@ -184,7 +182,7 @@ def _wheel(prof, rz, par, work, axis, mins, info, crop, crop2, sg, R0, h, s_clim
     npch = solve_plane(crop, n, delta, ct, st_out, sg, info[5], info[6], info[7], mins, nmin,
                         flange_angle, phik, psik, gap3d, tab, cj, ck, cw, w0, wstep, eps, residual, clip, correction,
                         yaw, xd_scaled, strip_mm, min_strips, max_strips, coupled, order, gl_t, gl_w, leg_T, E_star,
-                        t8, w8, t5, w5, t3, w3, prominence, merge_mm, ws, res, 0)
+                        prominence, merge_mm, ws, res, 0)
     if npch == FALLBACK:
         return FALLBACK
     if npch == 0:
@@ -281,7 +279,7 @@ def _part_shapes(n: int, nr: int, ns: int, nb: int) -> tuple:
 
 
 @njit(cache=True)
-def _side(arena, tab, lay, Y, Z, phi, psi, fixed_delta, mp, gl_t, gl_w, leg_T, t8, w8, t5, w5, t3, w3):
+def _side(arena, tab, lay, Y, Z, phi, psi, fixed_delta, mp, gl_t, gl_w, leg_T):
     """``_wheel`` of one side from its state array (``_PARTS``, offsets and sizes in lay); mp: the model
     parameters (``MP_FIELDS``) as one float64 array."""
     eps, strip_mm, E_star, prominence, merge_mm, threshold, min_prominence = (mp[0], mp[5], mp[10], mp[11], mp[12],
@@ -307,7 +305,7 @@ def _side(arena, tab, lay, Y, Z, phi, psi, fixed_delta, mp, gl_t, gl_w, leg_T, t
                    crop2, sc[0], sc[1], sc[2], sc[3], sc[4], tab, sc[5], sc[6], int(sc[7]), sc[8], sc[9], int(sc[10]),
                    sc[11], sc[12], seg, arena[o[9]:o[9] + nb], arena[o[10]:o[10] + ns], arena[o[11]:o[11] + ns],
                    Y, Z, phi, psi, fixed_delta, eps, residual, clip, correction, yaw, xd_scaled, strip_mm, min_strips,
-                   max_strips, coupled, order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, prominence,
+                   max_strips, coupled, order, gl_t, gl_w, leg_T, E_star, prominence,
                    merge_mm, gap3d, one_region, threshold, min_prominence, sc[13] != 0.0, sc[14], full, ws,
                    arena[o[13]:o[13] + RES_SIZE])
         if r != RETRY:
@@ -326,7 +324,7 @@ def wheelset_step(arena_l, tab_l, arena_r, tab_r, lay, Y, Z, phi, psi, fixed_del
     argument in Python, an array in C (~1 us per call less)."""
     for side in range(2):
         if _side(arena_l if side == 0 else arena_r, tab_l if side == 0 else tab_r, lay[side], Y, Z, phi, psi,
-                 fixed_delta, mp, gl_t, gl_w, leg_T, _T8, _W8, _T5, _W5, _T3, _W3) == FALLBACK:
+                 fixed_delta, mp, gl_t, gl_w, leg_T) == FALLBACK:
             return FALLBACK
     resL = arena_l[lay[0, 13]:lay[0, 13] + RES_SIZE]
     resR = arena_r[lay[1, 13]:lay[1, 13] + RES_SIZE]

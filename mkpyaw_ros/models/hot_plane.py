@@ -66,7 +66,7 @@ def crop_axis(axis, m, delta, sg, crop, edge):
 @njit(cache=True)
 def solve_plane(crop, n, delta, ct, st_out, sg, xO, yO, zO, mins, nmin, flange_angle, phik, psik, gap3d, tab,
                  cj, ck, cw, w0, wstep, eps, residual, clip, correction, yaw, xd_scaled, strip_mm, min_strips,
-                 max_strips, coupled, order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, prominence, merge_mm,
+                 max_strips, coupled, order, gl_t, gl_w, leg_T, E_star, prominence, merge_mm,
                  ws, res, p0, dy_merge=0.0, c0=0):
     """The model in ONE contact plane (a region's cropped main axis ``crop[:, :n]``, output order, approach
     ``delta`` mm, origin (xO, yO, zO) kernel frame, angle with cos ``ct``, output sine ``st_out``): R(y)
@@ -110,7 +110,7 @@ def solve_plane(crop, n, delta, ct, st_out, sg, xO, yO, zO, mins, nmin, flange_a
                 R[i] = R[i] / rho
     meta, strips, targets, coefs = mkp_solve_rules(y, xd, f, R, delta, eps, residual, clip, correction, yaw,
                                                    xd_scaled, strip_mm, min_strips, max_strips, coupled, order, gl_t,
-                                                   gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, prominence,
+                                                   gl_w, leg_T, E_star, prominence,
                                                    merge_mm / (dy_merge if dy_merge > 0.0 else y[1] - y[0]), ws)
     npch = meta.shape[0]
     if p0 + npch > MAX_PATCHES:

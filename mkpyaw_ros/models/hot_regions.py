@@ -235,7 +235,7 @@ def order_as_merged(res, npch, merged, fixed):
 def two_regions(prof, par, work, axis, mins, info, crop, crop2, a, b, sliced, reach, r2, sg, h, s_climb,
                  flange_angle, phik, psik, delta, theta_O, dzc_O, tab, cj, ck, cw, w0, wstep, eps, residual, clip,
                  correction, yaw, xd_scaled, strip_mm, min_strips, max_strips, coupled, order, gl_t, gl_w, leg_T,
-                 E_star, t8, w8, t5, w5, t3, w3, prominence, merge_mm, gap3d, fixed, ws, res):
+                 E_star, prominence, merge_mm, gap3d, fixed, ws, res):
     """A wheel with two contact points (O = row 0 of ``mins``, the other = row r2; O's analysis in axis /
     info) at approach ``delta`` of O, as ``contact.solve_wheel`` solves it (``geometry.regions``): each
     point in its own plane (``point_geometries``: origin at its minimum, main axis over its basin up to the
@@ -304,7 +304,7 @@ def two_regions(prof, par, work, axis, mins, info, crop, crop2, a, b, sliced, re
             return _one_plane(prof, par, work, axis, mins, info, crop, a, b, sliced, r2, sg, rg, flange_angle, phik,
                               psik, delta, theta_O, dzc_O, tab, cj, ck, cw, w0, wstep, eps, residual, clip,
                               correction, yaw, xd_scaled, strip_mm, min_strips, max_strips, coupled, order, gl_t,
-                              gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, prominence, merge_mm, gap3d, fixed, ws,
+                              gl_w, leg_T, E_star, prominence, merge_mm, gap3d, fixed, ws,
                               res)
     for k in range(2):
         if rg[k, 6] != 0.0 and rg[k, 5] <= 0.0:
@@ -322,7 +322,7 @@ def two_regions(prof, par, work, axis, mins, info, crop, crop2, a, b, sliced, re
         npch = solve_plane(cb, nc, rg[k, 0], ck_, sk_,
                             sg, rg[k, 2], rg[k, 3], rg[k, 4], rm[k:k + 1], 1, flange_angle, phik, psik, gap3d, tab,
                             cj, ck, cw, w0, wstep, eps, residual, clip, correction, yaw, xd_scaled, strip_mm,
-                            min_strips, max_strips, coupled, order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3,
+                            min_strips, max_strips, coupled, order, gl_t, gl_w, leg_T, E_star,
                             prominence, merge_mm, ws, res, p)
         if npch <= 0:          # FALLBACK, or a live region without a patch (the general path's message)
             return FALLBACK
@@ -358,7 +358,7 @@ def _merge_span_matters(f, level, merge_below, prominence, merge_mm, dy, ws):
 @njit(cache=True)
 def _one_plane(prof, par, work, axis, mins, info, crop, a, b, sliced, r2, sg, rg, flange_angle, phik, psik, delta,
                theta_O, dzc_O, tab, cj, ck, cw, w0, wstep, eps, residual, clip, correction, yaw, xd_scaled, strip_mm,
-               min_strips, max_strips, coupled, order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, prominence,
+               min_strips, max_strips, coupled, order, gl_t, gl_w, leg_T, E_star, prominence,
                merge_mm, gap3d, fixed, ws, res):
     """Two regions the <4 mm / 4-8 mm rule combines (``regions._combined`` with O a member): ONE solve in O's
     plane on O's main axis restricted to the members' basins (``rg[:, 7:9]``: their axis ends in O's plane),
@@ -455,8 +455,8 @@ def _one_plane(prof, par, work, axis, mins, info, crop, a, b, sliced, r2, sg, rg
         i0, i1 = int(spans[var, 0]), int(spans[var, 1])
         npch = solve_plane(crop, i1 - i0, d, ct_O, st_out, sg, info[5], info[6], info[7], pts, 2, flange_angle, phik,
                            psik, gap3d, tab, cj, ck, cw, w0, wstep, eps, residual, clip, correction, yaw, xd_scaled,
-                           strip_mm, min_strips, max_strips, coupled, order, gl_t, gl_w, leg_T, E_star, t8, w8, t5,
-                           w5, t3, w3, prominence, merge_mm, ws, res, 0, spans[var, 2], i0)
+                           strip_mm, min_strips, max_strips, coupled, order, gl_t, gl_w, leg_T, E_star, prominence,
+                           merge_mm, ws, res, 0, spans[var, 2], i0)
         if npch <= 0:
             return FALLBACK
         if var == 0:

@@ -20,6 +20,10 @@ from .basins import runs_below
 from .kernel import GAUSS, strip_integral
 from .workspace import take_int, take_zeros
 
+# the kernel's Gauss nodes (``kernel.GAUSS``; ``strip_integral`` ignores them, its signature keeps them): module
+# constants, which numba freezes into the code, instead of six array arguments down every call of the chain
+_T8, _W8, _T5, _W5, _T3, _W3 = GAUSS
+
 # meta columns of one patch
 (M_YL, M_YR, M_YM, M_ALPHA, M_GAMMA, M_YBL, M_YBR, M_N, M_PMAX, M_YPM, M_AREA, M_TOUCH, M_S0, M_S1, M_T0, M_T1,
  M_LEV) = range(17)
@@ -142,7 +146,7 @@ def run_ends(y: np.ndarray, f: np.ndarray, k: int, delta: float) -> tuple:
 def mkp_patches(y: np.ndarray, xd: np.ndarray, f: np.ndarray, R: np.ndarray, delta: float, eps: float,
                 clip: bool, correction: bool, yaw: bool, xd_scaled: bool, strip_mm: float, min_strips: int,
                 max_strips: int, coupled: bool, order: int, gl_t: np.ndarray, gl_w: np.ndarray, leg_T: np.ndarray,
-                E_star: float, t8, w8, t5, w5, t3, w3, lev: np.ndarray, ws: Optional[np.ndarray] = None):
+                E_star: float, lev: np.ndarray, ws: Optional[np.ndarray] = None):
     """The patches of ``mkp_core`` without their force, area and p_max (``mkp_finish``): the intervals below
     the level, the corrected half-lengths (Eqs. (25), (A1)-(A6)), the strips, the kernel sums I at the targets
     (Eq. (35)), the pressure factors q and the Legendre series of I.  What the levels' rules need to measure a
@@ -300,7 +304,7 @@ def mkp_patches(y: np.ndarray, xd: np.ndarray, f: np.ndarray, R: np.ndarray, del
                     continue
                 for js in range(int(meta[q, M_S0]), int(meta[q, M_S1])):
                     s += strip_integral(strips[js, 3], strips[js, 4] - txd, strips[js, 0] - ty, strips[js, 1] - ty,
-                                        order, t8, w8, t5, w5, t3, w3)
+                                        order, _T8, _W8, _T5, _W5, _T3, _W3)
             targets[it, 1] = s
             dwr = delta - _interp_u(y0, idy, f, ty)
             targets[it, 2] = math.pi * E_star * dwr / s if (s > 0.0 and dwr > 0.0) else 0.0
@@ -369,14 +373,14 @@ def mkp_finish(y: np.ndarray, f: np.ndarray, R: np.ndarray, delta: float, clip: 
 def mkp_core(y: np.ndarray, xd: np.ndarray, f: np.ndarray, R: np.ndarray, delta: float, eps: float,
              clip: bool, correction: bool, yaw: bool, xd_scaled: bool, strip_mm: float, min_strips: int,
              max_strips: int, coupled: bool, order: int, gl_t: np.ndarray, gl_w: np.ndarray, leg_T: np.ndarray,
-             E_star: float, t8, w8, t5, w5, t3, w3, lev: np.ndarray, ws: Optional[np.ndarray] = None):
+             E_star: float, lev: np.ndarray, ws: Optional[np.ndarray] = None):
     """The MKP patches of one main axis (``mkp_patches``) with their force, area and p_max (``mkp_finish``).
     lev: per-point virtual-penetration level (empty: eps*delta everywhere, the paper).  ws: workspace of the
     returned arrays (``models.workspace``; None: allocated).
     Returns (meta[np, 17], strips[ns, 5] = (lo, hi, eta, a, xd), targets[nt, 3] = (ty, I, q), coef[np, nt_p])."""
     meta, strips, targets, coefs = mkp_patches(y, xd, f, R, delta, eps, clip, correction, yaw, xd_scaled, strip_mm,
                                                min_strips, max_strips, coupled, order, gl_t, gl_w, leg_T, E_star,
-                                               t8, w8, t5, w5, t3, w3, lev, ws)
+                                               lev, ws)
     mkp_finish(y, f, R, delta, clip, gl_w, E_star, meta, strips, targets, coefs)
     return meta, strips, targets, coefs
 

@@ -14,7 +14,8 @@ from numba import njit
 from ..geometry.locus import FASTMATH
 from .basins import basins_below
 from .kernel import strip_displacement, strip_integral
-from .mkp_core import M_S0, M_S1, M_YL, M_YM, M_YR, _interp_u, _legval_row, mkp_core, mkp_finish, mkp_patches, run_ends
+from .mkp_core import (M_S0, M_S1, M_YL, M_YM, M_YR, _T3, _T5, _T8, _W3, _W5, _W8, _interp_u, _legval_row, mkp_core,
+                       mkp_finish, mkp_patches, run_ends)
 from .workspace import mark, release, take, take_zeros
 
 
@@ -47,7 +48,7 @@ def strip_weights(meta: np.ndarray, strips: np.ndarray, coefs: np.ndarray, y: np
 
 @njit(cache=True, error_model="numpy", fastmath=FASTMATH)
 def coupled_levels(y, xd, f, R, delta, eps, clip, correction, yaw, xd_scaled, strip_mm, min_strips, max_strips,
-                   order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, bas, ws=None):
+                   order, gl_t, gl_w, leg_T, E_star, bas, ws=None):
     """Per-point levels of secondary="coupled" for the basins ``bas`` (>= 2 rows of ``basins_below``):
     docs/model-notes.md decision 10 (pass 1 = the primary basin alone with eps*delta, then
     level f_o + eps (delta - u_p - f_o) on every other basin; empty array when pass 1 has no patch).  The
@@ -65,7 +66,7 @@ def coupled_levels(y, xd, f, R, delta, eps, clip, correction, yaw, xd_scaled, st
     # pass 1 needs its strips and Legendre series only, not its force or p_max
     meta, strips, targets, coefs = mkp_patches(y, xd, f, R, delta, eps, clip, correction, yaw, xd_scaled, strip_mm,
                                                min_strips, max_strips, True, order, gl_t, gl_w, leg_T, E_star,
-                                               t8, w8, t5, w5, t3, w3, lev, ws)
+                                               lev, ws)
     if meta.shape[0] == 0:
         release(ws, mk)
         return lev[:0]
@@ -85,7 +86,7 @@ def coupled_levels(y, xd, f, R, delta, eps, clip, correction, yaw, xd_scaled, st
             continue
         im = bas[k, 2]
         xo = xd[im] if yaw else 0.0
-        u_p = strip_displacement(lo, hi, a, xs, w, y[im], xo, order, t8, w8, t5, w5, t3, w3)
+        u_p = strip_displacement(lo, hi, a, xs, w, y[im], xo, order, _T8, _W8, _T5, _W5, _T3, _W3)
         d_i = delta - u_p
         fo = f[im]
         if d_i > fo:
@@ -107,8 +108,8 @@ RESIDUAL_TOLERANCE = 0.05
 
 @njit(cache=True, error_model="numpy", fastmath=FASTMATH)
 def residual_interpenetration(y: np.ndarray, xd: np.ndarray, f: np.ndarray, delta: float, meta: np.ndarray,
-                              strips: np.ndarray, coefs: np.ndarray, yaw: bool, order: int, t8, w8, t5, w5, t3,
-                              w3, tol: float, ws: Optional[np.ndarray] = None) -> float:
+                              strips: np.ndarray, coefs: np.ndarray, yaw: bool, order: int,
+                              tol: float, ws: Optional[np.ndarray] = None) -> float:
     """The largest residual interpenetration r = delta - f(y) - u(y) (mm) outside the patches of a
     ``mkp_core`` solution (patches in ascending y) less ``tol`` (mm): u is the displacement their MKP pressure
     causes at (x_d(y), y) (``strip_weights``, ``strip_displacement``), sampled at the fractions RESIDUAL_AT
@@ -147,7 +148,7 @@ def residual_interpenetration(y: np.ndarray, xd: np.ndarray, f: np.ndarray, delt
                 j = ns - 1 - m if g == npch else m
                 if w[j] != 0.0:
                     r -= w[j] * strip_integral(strips[j, 3], strips[j, 4] - xq, strips[j, 0] - q, strips[j, 1] - q,
-                                               order, t8, w8, t5, w5, t3, w3)
+                                               order, _T8, _W8, _T5, _W5, _T3, _W3)
                     if r <= stop:
                         break
             if r > best:
@@ -159,7 +160,7 @@ def residual_interpenetration(y: np.ndarray, xd: np.ndarray, f: np.ndarray, delt
 def mkp_solve(y: np.ndarray, xd: np.ndarray, f: np.ndarray, R: np.ndarray, delta: float, eps: float,
               residual: float, clip: bool, correction: bool, yaw: bool, xd_scaled: bool, strip_mm: float,
               min_strips: int, max_strips: int, coupled: bool, order: int, gl_t: np.ndarray, gl_w: np.ndarray,
-              leg_T: np.ndarray, E_star: float, t8, w8, t5, w5, t3, w3, lev: np.ndarray,
+              leg_T: np.ndarray, E_star: float, lev: np.ndarray,
               ws: Optional[np.ndarray] = None):
     """``mkp_core`` with the residual-level rule (decision 11 of docs/model-notes.md; an extension of the
     paper, ``residual`` = its gain, 0 = off = the paper): when the patches lie at the uniform level eps*delta
@@ -174,15 +175,15 @@ def mkp_solve(y: np.ndarray, xd: np.ndarray, f: np.ndarray, R: np.ndarray, delta
     mk = mark(ws)
     meta, strips, targets, coefs = mkp_patches(y, xd, f, R, delta, eps, clip, correction, yaw, xd_scaled, strip_mm,
                                                min_strips, max_strips, coupled, order, gl_t, gl_w, leg_T, E_star,
-                                               t8, w8, t5, w5, t3, w3, lev, ws)
+                                               lev, ws)
     if residual > 0.0 and lev.shape[0] == 0 and meta.shape[0] > 0:
-        r = residual_interpenetration(y, xd, f, delta, meta, strips, coefs, yaw, order, t8, w8, t5, w5, t3, w3,
+        r = residual_interpenetration(y, xd, f, delta, meta, strips, coefs, yaw, order,
                                       RESIDUAL_TOLERANCE * delta, ws)
         if r > 0.0:
             e2 = min(eps * (1.0 + residual * r / delta), 1.0)
             release(ws, mk)
             return mkp_core(y, xd, f, R, delta, e2, clip, correction, yaw, xd_scaled, strip_mm, min_strips,
-                            max_strips, coupled, order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, lev, ws)
+                            max_strips, coupled, order, gl_t, gl_w, leg_T, E_star, lev, ws)
     mkp_finish(y, f, R, delta, clip, gl_w, E_star, meta, strips, targets, coefs)
     return meta, strips, targets, coefs
 
@@ -191,7 +192,7 @@ def mkp_solve(y: np.ndarray, xd: np.ndarray, f: np.ndarray, R: np.ndarray, delta
 def mkp_solve_rules(y: np.ndarray, xd: np.ndarray, f: np.ndarray, R: np.ndarray, delta: float, eps: float,
                     residual: float, clip: bool, correction: bool, yaw: bool, xd_scaled: bool, strip_mm: float,
                     min_strips: int, max_strips: int, coupled: bool, order: int, gl_t: np.ndarray,
-                    gl_w: np.ndarray, leg_T: np.ndarray, E_star: float, t8, w8, t5, w5, t3, w3, prominence: float,
+                    gl_w: np.ndarray, leg_T: np.ndarray, E_star: float, prominence: float,
                     merge_steps: float, ws: Optional[np.ndarray] = None):
     """``mkp_solve`` after the levels of secondary="coupled" when prominence > 0 (mm; ``basins_below`` with
     minima closer than ``merge_steps`` grid steps and a barrier below eps*delta merged, then ``coupled_levels``
@@ -202,9 +203,9 @@ def mkp_solve_rules(y: np.ndarray, xd: np.ndarray, f: np.ndarray, R: np.ndarray,
         bas = basins_below(f, delta, prominence, eps * delta, merge_steps, ws)
         if bas.shape[0] > 1:
             lev = coupled_levels(y, xd, f, R, delta, eps, clip, correction, yaw, xd_scaled, strip_mm, min_strips,
-                                 max_strips, order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, bas, ws)
+                                 max_strips, order, gl_t, gl_w, leg_T, E_star, bas, ws)
     return mkp_solve(y, xd, f, R, delta, eps, residual, clip, correction, yaw, xd_scaled, strip_mm, min_strips,
-                     max_strips, coupled, order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, lev, ws)
+                     max_strips, coupled, order, gl_t, gl_w, leg_T, E_star, lev, ws)
 
 
 __all__ = ["coupled_levels", "mkp_solve", "mkp_solve_rules", "residual_interpenetration", "strip_weights",

@@ -159,12 +159,12 @@ def solve_axis(model: MkpModel, axis: MainAxis, approach_mm: float, material: Ma
         bas = basins_below(axis.f_mm, delta, COUPLED_PROMINENCE_MM, s.eps * delta, s.merge_mm / axis.dy_mm)
         lev = np.zeros(0) if bas.shape[0] <= 1 else L.coupled_levels(
             axis.y_mm, axis.xd_mm, axis.f_mm, axis.R_mm, delta, s.eps, s.clip, s.correction, model.yaw_axis,
-            s.xd_scaled, s.strip_mm, s.min_strips, s.max_strips, s.order, tr[0], tr[1], tr[2], Es, *C.GAUSS, bas)
+            s.xd_scaled, s.strip_mm, s.min_strips, s.max_strips, s.order, tr[0], tr[1], tr[2], Es, bas)
     else:
         lev = np.zeros(0)
     meta, strips, _, coefs = L.mkp_solve(axis.y_mm, axis.xd_mm, axis.f_mm, axis.R_mm, delta, s.eps, s.residual,
                                          s.clip, s.correction, model.yaw_axis, s.xd_scaled, s.strip_mm, s.min_strips,
-                                         s.max_strips, s.coupled, s.order, tr[0], tr[1], tr[2], Es, *C.GAUSS, lev)
+                                         s.max_strips, s.coupled, s.order, tr[0], tr[1], tr[2], Es, lev)
     if meta.shape[0] == 0:
         return WheelContactResult.empty(model.name, ContactStatus.NO_CONTACT, approach_mm=delta,
                                         message="no gap below eps*delta on the main axis")
@@ -318,7 +318,7 @@ def _solve_hot(model: MkpModel, geom: WheelGeometryLike, ad: np.ndarray, delta: 
     th = geom.theta_c_rad
     R, out, srows = mkp_wheel(
         ad, 1.0 / math.cos(th), delta, s.eps, s.residual, s.clip, s.correction, model.yaw_axis, s.xd_scaled, s.strip_mm,
-        s.min_strips, s.max_strips, s.coupled, s.order, tr[0], tr[1], tr[2], Es, *C.GAUSS,
+        s.min_strips, s.max_strips, s.coupled, s.order, tr[0], tr[1], tr[2], Es,
         RADIUS_H_MM if radius == "gap3d" else 0.0, geom.mirror, geom.sign, th,
         COUPLED_PROMINENCE_MM if s.secondary == "coupled" else 0.0, s.merge_mm, geom.origin[2],
         *geom.gap_kernel_args())

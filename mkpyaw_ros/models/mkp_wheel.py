@@ -21,7 +21,7 @@ P_XPM, P_X0, P_Y0, P_Z0, P_RW, P_ANG = range(6)
 
 @njit(cache=True, error_model="numpy", fastmath=FASTMATH)
 def mkp_wheel(ax, inv_cos, delta, eps, residual, clip, correction, yaw, xd_scaled, strip_mm, min_strips, max_strips,
-              coupled, order, gl_t, gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, h_mm, mirror, sign, theta_out,
+              coupled, order, gl_t, gl_w, leg_T, E_star, h_mm, mirror, sign, theta_out,
               prominence, merge_mm, zO, xO, yO, dzO, theta_k, Y, Zc, phi, psi, w0, wstep, Rv, Dv, r0, rstep, rz, axis_y,
               axis_yw):
     """The whole MKP / MKP-YAW wheel step in one compiled call (the geometry's per-pose arrays in, numbers
@@ -44,7 +44,7 @@ def mkp_wheel(ax, inv_cos, delta, eps, residual, clip, correction, yaw, xd_scale
                          w0, wstep, Rv, Dv, r0, rstep, rz, axis_y, axis_yw)
     meta, strips, targets, coefs = mkp_solve_rules(y, xd, f, R, delta, eps, residual, clip, correction, yaw,
                                                    xd_scaled, strip_mm, min_strips, max_strips, coupled, order, gl_t,
-                                                   gl_w, leg_T, E_star, t8, w8, t5, w5, t3, w3, prominence,
+                                                   gl_w, leg_T, E_star, prominence,
                                                    merge_mm / (y[1] - y[0]))
     ns = strips.shape[0]
     npch = meta.shape[0]
