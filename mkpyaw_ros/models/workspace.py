@@ -53,14 +53,23 @@ def release(ws: Optional[np.ndarray], m: int) -> None:
 
 
 @njit(cache=True, inline="always")
+def _bump(ws: np.ndarray, n: int) -> int:
+    """Start index of n free elements of ``ws``, taken (the stack top moved past them); -1 when they do not fit."""
+    top = int(ws[0])
+    if n < 0 or top + n > ws.shape[0]:
+        return -1
+    ws[0] = float(top + n)
+    return top
+
+
+@njit(cache=True, inline="always")
 def take(ws: Optional[np.ndarray], n: int) -> np.ndarray:
     """n float64 elements (uninitialised) from ``ws``; a new array when ws is None or full."""
     if ws is None:
         return np.empty(n)
-    top = int(ws[0])
-    if n < 0 or top + n > ws.shape[0]:
+    top = _bump(ws, n)
+    if top < 0:
         return np.empty(n)
-    ws[0] = float(top + n)
     return ws[top:top + n]
 
 
@@ -78,10 +87,9 @@ def take_int(ws: Optional[np.ndarray], n: int) -> np.ndarray:
     ws is None or full."""
     if ws is None:
         return np.empty(n, np.int64)
-    top = int(ws[0])
-    if n < 0 or top + n > ws.shape[0]:
+    top = _bump(ws, n)
+    if top < 0:
         return np.empty(n, np.int64)
-    ws[0] = float(top + n)
     return ws[top:top + n].view(np.int64)
 
 
