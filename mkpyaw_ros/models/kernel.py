@@ -38,7 +38,7 @@ import numpy as np
 from numba import njit
 
 from .fastlog import fast_log
-from .strip_table import C_MAX, U_MAX, in_corner, remainder_pair
+from .strip_table import C_MAX, CORNER, U_MAX, in_corner, remainder_pair
 
 _HALF_PI = 0.5 * math.pi
 
@@ -260,6 +260,71 @@ def strip_integral(A: float, c: float, u1: float, u2: float, order: int,
     return _far_rule(A, c, u1, u2, max(umin, cs - 1.0))
 
 
+_CORNER_Z = CORNER * CORNER
+
+
+@njit(cache=True, fastmath=True, error_model="numpy", inline="always")
+def _table_pair(A: float, c: float, u1: float, u2: float) -> tuple:
+    """``strip_integral``'s table branch, branch-free: (A^2 [H(|c|/A, u2/A) - H(|c|/A, u1/A)] (mm^2), True) where
+    the pair lies wholly in the table outside its corner zone (the exact value of ``strip_integral``), else
+    (a placeholder, False): far field, a part beyond U_MAX A, the corner or a non-finite argument.  Arguments
+    outside the table are replaced by a safe point before the look-up, so no lane reads outside it."""
+    r = 1.0 / A
+    cs = abs(c) * r
+    v1 = u1 * r
+    v2 = u2 * r
+    ok = A > 0.0 and cs < C_MAX and v1 < U_MAX and v2 > -U_MAX
+    simple = ok and v2 <= U_MAX and v1 >= -U_MAX and not (
+        abs(cs - 1.0) < _CORNER_Z and (abs(v1) < _CORNER_Z or abs(v2) < _CORNER_Z))   # ``in_corner``
+    csc = cs if ok else 0.5
+    v1c = min(max(v1, -U_MAX), U_MAX) if ok else 0.0
+    v2c = min(max(v2, -U_MAX), U_MAX) if ok else 0.0
+    return A * A * remainder_pair(csc, v1c, v2c), simple
+
+
+@njit(cache=True, fastmath=True, error_model="numpy")
+def strip_sums(S: np.ndarray, j0: int, j1: int, T: np.ndarray, t0: int, t1: int) -> None:
+    """I at the targets t0 <= i < t1 (mm^2, Eq. (35)): T[2, i] = the sum over the strips j0 <= j < j1 of
+    ``strip_integral`` at the target (x = T[1, i], y = T[0, i]); S: the strips' rows lo, hi, a, xd (mm), and
+    when S has a fifth row, weights w_j (then T[2, i] = sum_j w_j x the strip integral: the displacement
+    sum_j w_j S_j of Eqs. (32)-(33), mm, with w_j = (delta - f(eta_j)) / I(eta_j); strips of weight 0 are
+    skipped).  S: C-contiguous (4 or 5, n_strips), T: (3, n_targets).
+
+    Per target first the pairs inside the table, in one branch-free loop without stores (``_table_pair``; LLVM
+    vectorises it, with gathers from the table), then the others one by one (their indices in the bits of
+    one integer for the first 63 strips).  The additions run in another order than in a loop of
+    ``strip_integral`` calls, so the sums differ from one by rounding (~1e-16 relative).  Meant for one call
+    per patch: every call of a compiled function pays a reference count pair per array argument, and
+    numba's own inlining (inline="always") keeps LLVM from vectorising the loop."""
+    weighted = S.shape[0] > 4
+    for i in range(t0, t1):
+        ty = T[0, i]
+        txd = T[1, i]
+        s = 0.0
+        bits = 0      # bit j - j0: pair j left to the scalar loop (63: every strip from j0 + 63 on, re-tested there)
+        for j in range(j0, j1):
+            v, simple = _table_pair(S[2, j], S[3, j] - txd, S[0, j] - ty, S[1, j] - ty)
+            if weighted:
+                v *= S[4, j]
+            s += v if simple else 0.0
+            bits |= (0 if simple else 1) << min(j - j0, 63)
+        for j in range(j0, j1):
+            k = j - j0
+            if k < 63 and not (bits >> k) & 1:
+                continue
+            A = S[2, j]
+            if A == 0.0 or (weighted and S[4, j] == 0.0):
+                continue
+            c = S[3, j] - txd
+            u1 = S[0, j] - ty
+            u2 = S[1, j] - ty
+            if k >= 63 and _table_pair(A, c, u1, u2)[1]:
+                continue
+            v = strip_integral(A, c, u1, u2, 0, _T8, _W8, _T5, _W5, _T3, _W3)
+            s += v * S[4, j] if weighted else v
+        T[2, i] = s
+
+
 @njit(cache=True, fastmath=True, error_model="numpy")
 def strip_integral_split(A: float, c: float, u1: float, u2: float, order: int,
                          t8: np.ndarray, w8: np.ndarray, t5: np.ndarray, w5: np.ndarray,
@@ -309,30 +374,17 @@ def kernel_matrix_sum(lo: np.ndarray, hi: np.ndarray, a: np.ndarray, xd: np.ndar
                       ty: np.ndarray, txd: np.ndarray, order: int,
                       t8: np.ndarray, w8: np.ndarray, t5: np.ndarray, w5: np.ndarray,
                       t3: np.ndarray, w3: np.ndarray) -> np.ndarray:
-    """I at each target (ty[i], txd[i]) summed over all source strips [lo_j, hi_j] (mm^2)."""
+    """I at each target (ty[i], txd[i]) summed over all source strips [lo_j, hi_j] (mm^2; ``strip_sums``).
+    order, t8 ... w3: kept for the callers' signatures, unused (``strip_integral``)."""
     nt = ty.shape[0]
     ns = lo.shape[0]
-    out = np.zeros(nt)
-    for i in range(nt):
-        s = 0.0
-        for j in range(ns):
-            s += strip_integral(a[j], xd[j] - txd[i], lo[j] - ty[i], hi[j] - ty[i], order,
-                                t8, w8, t5, w5, t3, w3)
-        out[i] = s
+    S = np.empty((4, ns))
+    S[0], S[1], S[2], S[3] = lo, hi, a, xd
+    T = np.empty((3, nt))
+    T[0], T[1] = ty, txd
+    strip_sums(S, 0, ns, T, 0, nt)
+    out = T[2].copy()
     return out
-
-
-@njit(cache=True, fastmath=True, error_model="numpy")
-def strip_displacement(lo: np.ndarray, hi: np.ndarray, a: np.ndarray, xd: np.ndarray, w: np.ndarray,
-                       yt: float, xt: float, order: int, t8: np.ndarray, w8: np.ndarray, t5: np.ndarray,
-                       w5: np.ndarray, t3: np.ndarray, w3: np.ndarray) -> float:
-    """sum_j w_j * (strip integral of strip j at the point (xt, yt)) (mm when w_j = delta_wr,j / I_j):
-    the normal displacement the MKP pressure of those strips causes at (xt, yt), Eq. (32)-(33)."""
-    s = 0.0
-    for j in range(lo.shape[0]):
-        if w[j] != 0.0:
-            s += w[j] * strip_integral(a[j], xd[j] - xt, lo[j] - yt, hi[j] - yt, order, t8, w8, t5, w5, t3, w3)
-    return s
 
 
 def kernel_I(lo: np.ndarray, hi: np.ndarray, a: np.ndarray, xd: np.ndarray,

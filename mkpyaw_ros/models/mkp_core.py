@@ -17,12 +17,9 @@ from ..geometry.gap import x_curvature
 # FASTMATH: LLVM fast-math flags that keep NaN / inf semantics
 from ..geometry.locus import FASTMATH
 from .basins import runs_below
-from .kernel import GAUSS, strip_integral
-from .workspace import take_int, take_zeros
+from .kernel import strip_sums
+from .workspace import mark, release, take, take_int, take_zeros
 
-# the kernel's Gauss nodes (``kernel.GAUSS``; ``strip_integral`` ignores them, its signature keeps them): module
-# constants, which numba freezes into the code, instead of six array arguments down every call of the chain
-_T8, _W8, _T5, _W5, _T3, _W3 = GAUSS
 
 # meta columns of one patch
 (M_YL, M_YR, M_YM, M_ALPHA, M_GAMMA, M_YBL, M_YBR, M_N, M_PMAX, M_YPM, M_AREA, M_TOUCH, M_S0, M_S1, M_T0, M_T1,
@@ -287,24 +284,32 @@ def mkp_patches(y: np.ndarray, xd: np.ndarray, f: np.ndarray, R: np.ndarray, del
         meta[kp, M_T1] = nt
         kp += 1
     meta = meta[:kp]
-    # 4. kernel at the targets, summed over the strips of all patches (Eq. 35) or of the own patch
+    # 4. kernel at the targets, summed over the strips of all patches (Eq. 35) or of the own patch (``strip_sums``
+    # on the strips' rows and the targets' positions; a patch's strips follow the previous patch's; both given back
+    # at the end)
+    mk = mark(ws)
+    S = take(ws, 4 * ns).reshape((4, ns))
+    for js in range(ns):
+        S[0, js] = strips[js, 0]
+        S[1, js] = strips[js, 1]
+        S[2, js] = strips[js, 3]
+        S[3, js] = strips[js, 4]
+    T = take(ws, 3 * nt).reshape((3, nt))
     for p in range(kp):
         ym, gamma = meta[p, M_YM], meta[p, M_GAMMA]
         t0, t1 = int(meta[p, M_T0]), int(meta[p, M_T1])
         for it in range(t0, t1):
             ty = targets[it, 0]
+            T[0, it] = ty
             if yaw:
                 qx = ym + (ty - ym) / gamma if xd_scaled else ty
-                txd = _interp_u(y0, idy, xd, qx)
+                T[1, it] = _interp_u(y0, idy, xd, qx)
             else:
-                txd = 0.0
-            s = 0.0
-            for q in range(kp):
-                if not coupled and q != p:
-                    continue
-                for js in range(int(meta[q, M_S0]), int(meta[q, M_S1])):
-                    s += strip_integral(strips[js, 3], strips[js, 4] - txd, strips[js, 0] - ty, strips[js, 1] - ty,
-                                        order, _T8, _W8, _T5, _W5, _T3, _W3)
+                T[1, it] = 0.0
+        strip_sums(S, 0 if coupled else int(meta[p, M_S0]), ns if coupled else int(meta[p, M_S1]), T, t0, t1)
+        for it in range(t0, t1):
+            ty = targets[it, 0]
+            s = T[2, it]
             targets[it, 1] = s
             dwr = delta - _interp_u(y0, idy, f, ty)
             targets[it, 2] = math.pi * E_star * dwr / s if (s > 0.0 and dwr > 0.0) else 0.0
@@ -314,6 +319,7 @@ def mkp_patches(y: np.ndarray, xd: np.ndarray, f: np.ndarray, R: np.ndarray, del
             for j in range(ntp):
                 c += leg_T[kk, j] * targets[t0 + j, 1]
             coefs[p, kk] = c
+    release(ws, mk)
     return meta, strips[:ns], targets[:nt], coefs[:kp]
 
 
@@ -447,4 +453,4 @@ def legendre_transform(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return t, w, np.ascontiguousarray(T)
 
 
-__all__ = ["mkp_core", "mkp_patches", "mkp_finish", "legendre_transform", "GAUSS", "N_META"]
+__all__ = ["mkp_core", "mkp_patches", "mkp_finish", "legendre_transform", "N_META"]

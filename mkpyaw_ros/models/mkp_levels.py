@@ -2,7 +2,7 @@
 the coupled secondary rule for several basins of the gap (``coupled_levels``, docs/model-notes.md decision 10),
 the residual-level rule for one basin (``residual_interpenetration``, decision 11) and ``mkp_solve`` =
 ``mkp_core.mkp_core`` with the latter.  Both measure the displacement the patches' own MKP pressure causes
-(``strip_weights``, Eqs. (32)-(33)).  Units: mm, N, MPa.
+(``weighted_strips`` and ``kernel.strip_sums``, Eqs. (32)-(33)).  Units: mm, N, MPa.
 """
 from __future__ import annotations
 
@@ -13,22 +13,29 @@ from numba import njit
 
 from ..geometry.locus import FASTMATH
 from .basins import basins_below
-from .kernel import strip_displacement, strip_integral
-from .mkp_core import (M_S0, M_S1, M_YL, M_YM, M_YR, _T3, _T5, _T8, _W3, _W5, _W8, _interp_u, _legval_row, mkp_core,
-                       mkp_finish, mkp_patches, run_ends)
-from .workspace import mark, release, take, take_zeros
+from .kernel import strip_sums
+from .mkp_core import M_S0, M_S1, M_YL, M_YM, M_YR, _interp_u, _legval_row, mkp_core, mkp_finish, mkp_patches, run_ends
+from .workspace import mark, release, take
 
 
 @njit(cache=True, error_model="numpy", fastmath=FASTMATH)
-def strip_weights(meta: np.ndarray, strips: np.ndarray, coefs: np.ndarray, y: np.ndarray, f: np.ndarray,
-                  delta: float, ws: Optional[np.ndarray] = None) -> np.ndarray:
-    """Per strip of a solution of ``mkp_core`` the weight w_j = (delta - f(eta_j)) / I(eta_j) (dimensionless,
-    I from the patch's Legendre series) with which ``strip_displacement`` gives the displacement (mm) its
-    pressure causes: u = sum_j w_j S_j (Eq. (32)-(33), E* cancels); 0 where I <= 0 or delta <= f.  In ``ws``
-    (``models.workspace``) when given."""
+def weighted_strips(meta: np.ndarray, strips: np.ndarray, coefs: np.ndarray, y: np.ndarray, f: np.ndarray,
+                    delta: float, ws: Optional[np.ndarray] = None) -> np.ndarray:
+    """The strips of a solution of ``mkp_core`` as the rows of ``kernel.strip_sums`` with weights: (5, n_strips)
+    = lo, hi, a, x_d (mm) and w_j = (delta - f(eta_j)) / I(eta_j) (dimensionless, I from the patch's Legendre
+    series; 0 where I <= 0 or delta <= f), with which ``strip_sums`` gives the displacement (mm) the patches'
+    pressure causes: u = sum_j w_j S_j (Eqs. (32)-(33), E* cancels).  In ``ws`` (``models.workspace``) when
+    given."""
     y0 = y[0]
     idy = 1.0 / (y[1] - y[0])
-    w = take_zeros(ws, strips.shape[0])
+    ns = strips.shape[0]
+    S = take(ws, 5 * ns).reshape((5, ns))
+    for j in range(ns):
+        S[0, j] = strips[j, 0]
+        S[1, j] = strips[j, 1]
+        S[2, j] = strips[j, 3]
+        S[3, j] = strips[j, 4]
+        S[4, j] = 0.0
     for k in range(meta.shape[0]):
         yl = meta[k, M_YL]
         yr = meta[k, M_YR]
@@ -42,8 +49,8 @@ def strip_weights(meta: np.ndarray, strips: np.ndarray, coefs: np.ndarray, y: np
             I = _legval_row(coefs, k, t)
             dwr = delta - _interp_u(y0, idy, f, eta)
             if I > 0.0 and dwr > 0.0:
-                w[j] = dwr / I
-    return w
+                S[4, j] = dwr / I
+    return S
 
 
 @njit(cache=True, error_model="numpy", fastmath=FASTMATH)
@@ -70,25 +77,24 @@ def coupled_levels(y, xd, f, R, delta, eps, clip, correction, yaw, xd_scaled, st
     if meta.shape[0] == 0:
         release(ws, mk)
         return lev[:0]
-    ns = strips.shape[0]
-    lo = take(ws, ns)
-    hi = take(ws, ns)
-    a = take(ws, ns)
-    xs = take(ws, ns)
-    for j in range(ns):
-        lo[j] = strips[j, 0]
-        hi[j] = strips[j, 1]
-        a[j] = strips[j, 3]
-        xs[j] = strips[j, 4]
-    w = strip_weights(meta, strips, coefs, y, f, delta, ws)
-    for k in range(bas.shape[0]):
+    S = weighted_strips(meta, strips, coefs, y, f, delta, ws)
+    nb = bas.shape[0]
+    T = take(ws, 3 * nb).reshape((3, nb))   # the other basins' minima (u_p there), in basin order without kprim
+    m = 0
+    for k in range(nb):
+        if k != kprim:
+            im = bas[k, 2]
+            T[0, m] = y[im]
+            T[1, m] = xd[im] if yaw else 0.0
+            m += 1
+    strip_sums(S, 0, S.shape[1], T, 0, m)
+    m = 0
+    for k in range(nb):
         if k == kprim:
             continue
-        im = bas[k, 2]
-        xo = xd[im] if yaw else 0.0
-        u_p = strip_displacement(lo, hi, a, xs, w, y[im], xo, order, _T8, _W8, _T5, _W5, _T3, _W3)
-        d_i = delta - u_p
-        fo = f[im]
+        d_i = delta - T[2, m]
+        m += 1
+        fo = f[bas[k, 2]]
         if d_i > fo:
             for i in range(bas[k, 0], bas[k, 1]):
                 lev[i] = fo + eps * (d_i - fo)
@@ -112,12 +118,11 @@ def residual_interpenetration(y: np.ndarray, xd: np.ndarray, f: np.ndarray, delt
                               tol: float, ws: Optional[np.ndarray] = None) -> float:
     """The largest residual interpenetration r = delta - f(y) - u(y) (mm) outside the patches of a
     ``mkp_core`` solution (patches in ascending y) less ``tol`` (mm): u is the displacement their MKP pressure
-    causes at (x_d(y), y) (``strip_weights``, ``strip_displacement``), sampled at the fractions RESIDUAL_AT
+    causes at (x_d(y), y) (``weighted_strips``, ``kernel.strip_sums``), sampled at the fractions RESIDUAL_AT
     of every interval between neighbouring patches and between the outer edges and the ends of the run of
     f < delta around the outer patches' minima; -inf when no interval is left.  r > 0: the surfaces still
-    overlap there after the patches' deformation (docs/model-notes.md, decision 11).  Exact where the result
-    is > 0; a point whose partial sum already shows r <= max(tol, the largest r so far) is left there (the
-    result is then <= 0 or another point's).  Its weights in ``ws`` (``models.workspace``) when given."""
+    overlap there after the patches' deformation (docs/model-notes.md, decision 11).  order: unused (the
+    kernel's, ``strip_integral``).  Its arrays in ``ws`` (``models.workspace``) when given, and given back."""
     n = y.shape[0]
     y0 = y[0]
     idy = 1.0 / (y[1] - y[0])
@@ -127,32 +132,29 @@ def residual_interpenetration(y: np.ndarray, xd: np.ndarray, f: np.ndarray, delt
     ends_l, ends_r = run_ends(y, f, k0, delta)
     if k1 != k0:
         ends_r = run_ends(y, f, k1, delta)[1]
-    best = -np.inf
-    w = take(ws, 0)
+    mk = mark(ws)
+    nq = (npch + 1) * len(RESIDUAL_AT)
+    T = take(ws, 3 * nq).reshape((3, nq))    # the sample points (y, x_d), then u there
+    m = 0
     for g in range(npch + 1):
         e = meta[0, M_YL] if g == 0 else meta[g - 1, M_YR]     # from the patch edge ...
         d = ends_l if g == 0 else (ends_r if g == npch else meta[g, M_YL])    # ... outward
         if not (d < e if g == 0 else d > e):
             continue
-        if w.shape[0] == 0:
-            w = strip_weights(meta, strips, coefs, y, f, delta, ws)
-        ns = strips.shape[0]
         for t in RESIDUAL_AT:
             q = e + (d - e) * t
-            xq = _interp_u(y0, idy, xd, q) if yaw else 0.0
-            # u summed from the nearest strip inward; every term is >= 0, so delta - f - (partial u) bounds r
-            # from above: once it is below max(best, tol) the point cannot matter and the sum stops
-            r = delta - _interp_u(y0, idy, f, q)
-            stop = max(best, tol)
-            for m in range(ns):
-                j = ns - 1 - m if g == npch else m
-                if w[j] != 0.0:
-                    r -= w[j] * strip_integral(strips[j, 3], strips[j, 4] - xq, strips[j, 0] - q, strips[j, 1] - q,
-                                               order, _T8, _W8, _T5, _W5, _T3, _W3)
-                    if r <= stop:
-                        break
+            T[0, m] = q
+            T[1, m] = _interp_u(y0, idy, xd, q) if yaw else 0.0
+            m += 1
+    best = -np.inf
+    if m > 0:
+        S = weighted_strips(meta, strips, coefs, y, f, delta, ws)
+        strip_sums(S, 0, S.shape[1], T, 0, m)
+        for i in range(m):
+            r = delta - _interp_u(y0, idy, f, T[0, i]) - T[2, i]
             if r > best:
                 best = r
+    release(ws, mk)
     return best - tol
 
 
@@ -208,5 +210,5 @@ def mkp_solve_rules(y: np.ndarray, xd: np.ndarray, f: np.ndarray, R: np.ndarray,
                      max_strips, coupled, order, gl_t, gl_w, leg_T, E_star, lev, ws)
 
 
-__all__ = ["coupled_levels", "mkp_solve", "mkp_solve_rules", "residual_interpenetration", "strip_weights",
+__all__ = ["coupled_levels", "mkp_solve", "mkp_solve_rules", "residual_interpenetration", "weighted_strips",
            "RESIDUAL_AT", "RESIDUAL_TOLERANCE"]
