@@ -87,7 +87,8 @@ def test_residual_is_measured_outside_the_patch(s1002):
 def test_split_solve_is_the_whole_solve(s1002):
     # mkp_solve computes the first solution's force, area and p_max (mkp_finish) only when it keeps it: on a pose
     # the rule re-solves (Y = 1.5) and one it keeps (Y = 4), the result is mkp_core's at the level it ends on
-    # (to the last bits only: fastmath code inlined into different callers may round a sum differently)
+    # (to the last bits only: fastmath code inlined into different callers may round a sum differently; the small
+    # Legendre coefficients of I carry the rounding of the largest, so the tolerance is relative to the array's largest)
     for Y, resolves in ((1.5, True), (4.0, False)):
         ax = s1002.wheel(s1002.rigid_contact(Y, 0.0), "right").main_axis
         a = (ax.y_mm, ax.xd_mm, ax.f_mm, np.array(ax.R_mm), DELTA)
@@ -97,14 +98,14 @@ def test_split_solve_is_the_whole_solve(s1002):
         mkp_core.mkp_finish(a[0], a[2], a[3], DELTA, True, _legendre(8)[1], STEEL.E_star_MPa, *part)
         whole = mkp_core.mkp_core(*a, 0.5, *o)
         for x, y in zip(part, whole):
-            np.testing.assert_allclose(x, y, rtol=1e-14, atol=0.0)
+            np.testing.assert_allclose(x, y, rtol=1e-14, atol=1e-14 * np.abs(y).max(initial=0.0))
         solved = mkp_levels.mkp_solve(*a, 0.5, 1.0, *o)
         r = mkp_levels.residual_interpenetration(*a[:3], DELTA, part[0], part[1], part[3], True, 5,
                                                  mkp_levels.RESIDUAL_TOLERANCE * DELTA)
         assert (r > 0.0) == resolves
         level = min(0.5 * (1.0 + r / DELTA), 1.0) if resolves else 0.5
         for x, y in zip(solved, mkp_core.mkp_core(*a, level, *o)):
-            np.testing.assert_allclose(x, y, rtol=1e-14, atol=0.0)
+            np.testing.assert_allclose(x, y, rtol=1e-14, atol=1e-14 * np.abs(y).max(initial=0.0))
         assert (solved[0][0, mkp_core.M_N] > whole[0][0, mkp_core.M_N]) == resolves
 
 
