@@ -13,9 +13,11 @@ from numba import njit
 
 from ..geometry.locus import FASTMATH
 from .basins import basins_below
-from .kernel import strip_sums
+from .kernel import GAUSS, strip_integral, strip_sums
 from .mkp_core import M_S0, M_S1, M_YL, M_YM, M_YR, _interp_u, _legval_row, mkp_core, mkp_finish, mkp_patches, run_ends
 from .workspace import mark, release, take
+
+_T8, _W8, _T5, _W5, _T3, _W3 = GAUSS   # ``strip_integral``'s (unused) Gauss arguments, as module constants
 
 
 @njit(cache=True, error_model="numpy", fastmath=FASTMATH)
@@ -118,11 +120,14 @@ def residual_interpenetration(y: np.ndarray, xd: np.ndarray, f: np.ndarray, delt
                               tol: float, ws: Optional[np.ndarray] = None) -> float:
     """The largest residual interpenetration r = delta - f(y) - u(y) (mm) outside the patches of a
     ``mkp_core`` solution (patches in ascending y) less ``tol`` (mm): u is the displacement their MKP pressure
-    causes at (x_d(y), y) (``weighted_strips``, ``kernel.strip_sums``), sampled at the fractions RESIDUAL_AT
-    of every interval between neighbouring patches and between the outer edges and the ends of the run of
-    f < delta around the outer patches' minima; -inf when no interval is left.  r > 0: the surfaces still
-    overlap there after the patches' deformation (docs/model-notes.md, decision 11).  order: unused (the
-    kernel's, ``strip_integral``).  Its arrays in ``ws`` (``models.workspace``) when given, and given back."""
+    causes at (x_d(y), y) (``weighted_strips``: u = sum_j w_j S_j, S_j the strip integral), sampled at the
+    fractions RESIDUAL_AT of every interval between neighbouring patches and between the outer edges and the
+    ends of the run of f < delta around the outer patches' minima; -inf when no interval is left.  r > 0: the
+    surfaces still overlap there after the patches' deformation (docs/model-notes.md, decision 11).  Exact
+    where the result is > 0; a point whose partial sum already shows r <= max(tol, the largest r so far) is
+    left there (the result is then <= 0 or another point's; this early stop makes the pair-by-pair sum cheaper
+    here than ``kernel.strip_sums``' vectorised one).  order: unused (``strip_integral``'s).  Its weights in
+    ``ws`` (``models.workspace``) when given, and given back."""
     n = y.shape[0]
     y0 = y[0]
     idy = 1.0 / (y[1] - y[0])
@@ -132,26 +137,31 @@ def residual_interpenetration(y: np.ndarray, xd: np.ndarray, f: np.ndarray, delt
     ends_l, ends_r = run_ends(y, f, k0, delta)
     if k1 != k0:
         ends_r = run_ends(y, f, k1, delta)[1]
+    best = -np.inf
     mk = mark(ws)
-    nq = (npch + 1) * len(RESIDUAL_AT)
-    T = take(ws, 3 * nq).reshape((3, nq))    # the sample points (y, x_d), then u there
-    m = 0
+    S = take(ws, 0).reshape((5, 0))
     for g in range(npch + 1):
         e = meta[0, M_YL] if g == 0 else meta[g - 1, M_YR]     # from the patch edge ...
         d = ends_l if g == 0 else (ends_r if g == npch else meta[g, M_YL])    # ... outward
         if not (d < e if g == 0 else d > e):
             continue
+        if S.shape[1] == 0:
+            S = weighted_strips(meta, strips, coefs, y, f, delta, ws)
+        ns = S.shape[1]
         for t in RESIDUAL_AT:
             q = e + (d - e) * t
-            T[0, m] = q
-            T[1, m] = _interp_u(y0, idy, xd, q) if yaw else 0.0
-            m += 1
-    best = -np.inf
-    if m > 0:
-        S = weighted_strips(meta, strips, coefs, y, f, delta, ws)
-        strip_sums(S, 0, S.shape[1], T, 0, m)
-        for i in range(m):
-            r = delta - _interp_u(y0, idy, f, T[0, i]) - T[2, i]
+            xq = _interp_u(y0, idy, xd, q) if yaw else 0.0
+            # u summed from the nearest strip inward; every term is >= 0, so delta - f - (partial u) bounds r
+            # from above: once it is below max(best, tol) the point cannot matter and the sum stops
+            r = delta - _interp_u(y0, idy, f, q)
+            stop = max(best, tol)
+            for m in range(ns):
+                j = ns - 1 - m if g == npch else m
+                if S[4, j] != 0.0:
+                    r -= S[4, j] * strip_integral(S[2, j], S[3, j] - xq, S[0, j] - q, S[1, j] - q, 0, _T8, _W8, _T5,
+                                                  _W5, _T3, _W3)
+                    if r <= stop:
+                        break
             if r > best:
                 best = r
     release(ws, mk)
