@@ -5,7 +5,9 @@ rigid contact, right wheel, model MKP-YAW-3D):
 - ``pairs``: the strip-target pairs of ``mkp_core.mkp_core`` on that wheel's cropped axis (16 strips x 8
   targets), each timed as one call of ``kernel.strip_integral`` (the table, "new") and of
   ``kernel.strip_integral_split`` (the former singular-split quadrature of order 5, "old": until this
-  change the rule ``strip_integral`` ran), ns per call, in one compiled loop each, interleaved blocks;
+  change the rule ``strip_integral`` ran), ns per call, in one compiled loop each, interleaved blocks; and
+  the same pairs as mkp_core sums them since session 15, per target through ``kernel.strip_sums`` (its
+  table pairs in one vectorised loop), "sums", ns per pair;
 - ``mkp_core``: one patch (``mkp_core.mkp_core`` on the cropped axis, as profile_table's "model");
 - ``hot_step``: ``HotPath.step`` per wheel (both wheels / 2, as benchmarks/bench_table.py).
 With ``--old-tree DIR`` (a checkout of the code before the change, e.g. ``git archive main | tar -x -C DIR``)
@@ -61,6 +63,29 @@ def pairs_of(crop: list[np.ndarray], out: tuple) -> np.ndarray:
 
 
 
+def rows_of(crop: list[np.ndarray], out: tuple) -> tuple[np.ndarray, np.ndarray]:
+    """The strips' rows (lo, hi, a, xd) and the targets' rows (y, x, I) of ``kernel.strip_sums`` for the pairs of
+    ``pairs_of`` (mm)."""
+    strips, targets = out[1], out[2]
+    S = np.ascontiguousarray(np.array([strips[:, 0], strips[:, 1], strips[:, 3], strips[:, 4]]))
+    T = np.zeros((3, targets.shape[0]))
+    T[0] = targets[:, 0]
+    T[1] = np.interp(T[0], crop[0], crop[1])
+    return S, T
+
+
+def _sums_loop():
+    from numba import njit
+
+    from mkpyaw_ros.models.kernel import strip_sums
+
+    @njit(cache=False)
+    def run(S, T, reps):
+        for _ in range(reps):
+            strip_sums(S, 0, S.shape[1], T, 0, T.shape[1])
+    return run
+
+
 def _pair_loops():
     from numba import njit
 
@@ -97,14 +122,16 @@ def main(quick: bool = False, old_tree: str | None = None) -> list[dict]:
     crop = fns["_crop"]()
     P = pairs_of(crop, fns["mkp_core"]())   # type: ignore[arg-type]
     new, old = _pair_loops()
+    S, T = rows_of(crop, fns["mkp_core"]())   # type: ignore[arg-type]
+    sums = _sums_loop()
     reps = 20 if quick else 100
     blocks = 5 if quick else 15
-    new(P, 1), old(P, 1)
-    pair_ns: dict[str, list[float]] = {"new": [], "old": []}
+    new(P, 1), old(P, 1), sums(S, T, 1)
+    pair_ns: dict[str, list[float]] = {"new": [], "old": [], "sums": []}
     for _ in range(blocks):
-        for name, fn in (("new", new), ("old", old)):
+        for name, fn in (("new", lambda r: new(P, r)), ("old", lambda r: old(P, r)), ("sums", lambda r: sums(S, T, r))):
             t = time.perf_counter()
-            fn(P, reps)
+            fn(reps)
             pair_ns[name].append((time.perf_counter() - t) / (reps * P.shape[0]) * 1e9)
     worker = None
     if old_tree:
@@ -130,6 +157,8 @@ def main(quick: bool = False, old_tree: str | None = None) -> list[dict]:
     row: dict[str, object] = {"bench": "kernel", "case": "profile pose (Y=3, psi=0.02, right wheel)",
                               "pairs": int(P.shape[0]), "pair_new_ns": round(med["new"], 1),
                               "pair_old_ns": round(med["old"], 1), "pair_old/new": round(med["old"] / med["new"], 2),
+                              "pair_sums_ns": round(med["sums"], 1),
+                              "pair_new/sums": round(med["new"] / med["sums"], 2),
                               "mkp_core_new_us": round(med["mkp_core_new"], 2),
                               "hot_step_per_wheel_new_us": round(med["hot_step_new"] / 2.0, 2)}
     if worker is not None:
