@@ -139,6 +139,22 @@ def run_ends(y: np.ndarray, f: np.ndarray, k: int, delta: float) -> tuple:
     return ydl, ydr
 
 
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH, inline="always")
+def strip_rows(strips: np.ndarray, ns: int, rows: int, ws: Optional[np.ndarray] = None) -> np.ndarray:
+    """The first ns strips (rows of (lo, hi, eta, a, x_d), mm) as the rows lo, hi, a, x_d of ``kernel.strip_sums``:
+    (rows, ns), rows 4, or 5 with a fifth row (the weights) set to 0; in ``ws`` (``models.workspace``) when
+    given."""
+    S = take(ws, rows * ns).reshape((rows, ns))
+    for j in range(ns):
+        S[0, j] = strips[j, 0]
+        S[1, j] = strips[j, 1]
+        S[2, j] = strips[j, 3]
+        S[3, j] = strips[j, 4]
+        if rows > 4:
+            S[4, j] = 0.0
+    return S
+
+
 @njit(cache=True, error_model="numpy", fastmath=FASTMATH)
 def mkp_patches(y: np.ndarray, xd: np.ndarray, f: np.ndarray, R: np.ndarray, delta: float, eps: float,
                 clip: bool, correction: bool, yaw: bool, xd_scaled: bool, strip_mm: float, min_strips: int,
@@ -288,12 +304,7 @@ def mkp_patches(y: np.ndarray, xd: np.ndarray, f: np.ndarray, R: np.ndarray, del
     # on the strips' rows and the targets' positions; a patch's strips follow the previous patch's; both given back
     # at the end)
     mk = mark(ws)
-    S = take(ws, 4 * ns).reshape((4, ns))
-    for js in range(ns):
-        S[0, js] = strips[js, 0]
-        S[1, js] = strips[js, 1]
-        S[2, js] = strips[js, 3]
-        S[3, js] = strips[js, 4]
+    S = strip_rows(strips, ns, 4, ws)
     T = take(ws, 3 * nt).reshape((3, nt))
     for p in range(kp):
         ym, gamma = meta[p, M_YM], meta[p, M_GAMMA]

@@ -14,7 +14,8 @@ from numba import njit
 from ..geometry.locus import FASTMATH
 from .basins import basins_below
 from .kernel import GAUSS, strip_integral, strip_sums
-from .mkp_core import M_S0, M_S1, M_YL, M_YM, M_YR, _interp_u, _legval_row, mkp_core, mkp_finish, mkp_patches, run_ends
+from .mkp_core import (M_S0, M_S1, M_YL, M_YM, M_YR, _interp_u, _legval_row, mkp_core, mkp_finish, mkp_patches,
+                       run_ends, strip_rows)
 from .workspace import mark, release, take
 
 _T8, _W8, _T5, _W5, _T3, _W3 = GAUSS   # ``strip_integral``'s (unused) Gauss arguments, as module constants
@@ -30,14 +31,7 @@ def weighted_strips(meta: np.ndarray, strips: np.ndarray, coefs: np.ndarray, y: 
     given."""
     y0 = y[0]
     idy = 1.0 / (y[1] - y[0])
-    ns = strips.shape[0]
-    S = take(ws, 5 * ns).reshape((5, ns))
-    for j in range(ns):
-        S[0, j] = strips[j, 0]
-        S[1, j] = strips[j, 1]
-        S[2, j] = strips[j, 3]
-        S[3, j] = strips[j, 4]
-        S[4, j] = 0.0
+    S = strip_rows(strips, strips.shape[0], 5, ws)
     for k in range(meta.shape[0]):
         yl = meta[k, M_YL]
         yr = meta[k, M_YR]
