@@ -166,3 +166,56 @@ def test_kernel_I_sums_strip_integrals():
     for i in range(6):
         want = sum(reference(a[j], xd[j] - txd[i], lo[j] - ty[i], hi[j] - ty[i]) for j in range(12))
         assert got[i] == pytest.approx(want, rel=REL)
+
+
+def _pair_mix(rng, n):
+    """n strips in ascending eta (mm) with every kind of pair for targets among them: table pairs, far pairs by
+    eta and by x, strips wider than 2 A (a far part), the table's corner (|c| = A with a strip end at the
+    target) and strips of half-length 0."""
+    edges = np.cumsum(rng.uniform(0.05, 1.5, n + 1)) - 20.0
+    lo, hi = edges[:-1].copy(), edges[1:].copy()
+    a = rng.uniform(0.05, 6.0, n)
+    a[::7] = 0.0
+    a[3::11] = 0.2 * (hi - lo)[3::11]              # wide strips: a part beyond 2 A
+    xd = rng.uniform(-4.0, 4.0, n)
+    k = [n // 4, n // 2, 3 * n // 4]
+    a[k] = 1.0
+    ty = np.concatenate([rng.uniform(lo[0], hi[-1], 9), hi[k]])
+    txd = np.concatenate([rng.uniform(-4.0, 4.0, 9), xd[k] + a[k]])   # the corner: |c| = A, a strip end at the target
+    return lo, hi, a, xd, ty, txd
+
+
+@pytest.mark.parametrize("n", [16, 63, 64, 80])
+def test_strip_sums_is_the_sum_of_strip_integrals(n):
+    # kernel.strip_sums (mkp_core's sums: the table pairs in one vectorised loop, the rest one by one, the
+    # latter's indices in one integer's bits for the first 63 strips) against the plain sum of strip_integral
+    # over the same strips and targets, with weights (the coupled rule's displacement) and without; the pair
+    # values are strip_integral's, only the order of the additions differs
+    from mkpyaw_ros.models.kernel import strip_sums
+
+    rng = np.random.default_rng(n)
+    lo, hi, a, xd, ty, txd = _pair_mix(rng, n)
+    w = rng.uniform(0.0, 2.0, n)
+    w[::5] = 0.0
+    S4 = np.ascontiguousarray(np.array([lo, hi, a, xd]))
+    S5 = np.ascontiguousarray(np.array([lo, hi, a, xd, w]))
+    kinds = set()
+    for S, wt in ((S4, np.ones(n)), (S5, w)):
+        for j0, j1 in ((0, n), (3, n - 2)):
+            T = np.zeros((3, ty.size))
+            T[0], T[1] = ty, txd
+            strip_sums(S, j0, j1, T, 1, ty.size)
+            assert T[2, 0] == 0.0          # only the targets t0 <= i < t1 are written
+            for i in range(1, ty.size):
+                terms = []
+                for j in range(j0, j1):
+                    A, c, u1, u2 = a[j], xd[j] - txd[i], lo[j] - ty[i], hi[j] - ty[i]
+                    terms.append(wt[j] * strip_integral(A, c, u1, u2, 5, *GAUSS))
+                    if A > 0:
+                        cs, v1, v2 = abs(c) / A, u1 / A, u2 / A
+                        inside = cs < ST.C_MAX and v1 < ST.U_MAX and v2 > -ST.U_MAX
+                        kinds.add("corner" if inside and ST.in_corner(cs, v1, v2) else
+                                  "far part" if inside and (v2 > ST.U_MAX or v1 < -ST.U_MAX) else
+                                  "table" if inside else "far")
+                assert T[2, i] == pytest.approx(sum(terms), rel=1e-13, abs=1e-13 * sum(map(abs, terms)))
+    assert kinds == {"table", "far", "far part", "corner"}
