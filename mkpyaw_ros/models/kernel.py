@@ -38,7 +38,7 @@ import numpy as np
 from numba import njit
 
 from .fastlog import fast_log
-from .strip_table import C_MAX, CORNER, U_MAX, in_corner, remainder_pair
+from .strip_table import C_MAX, U_MAX, in_corner, remainder_pair
 
 _HALF_PI = 0.5 * math.pi
 
@@ -260,9 +260,6 @@ def strip_integral(A: float, c: float, u1: float, u2: float, order: int,
     return _far_rule(A, c, u1, u2, max(umin, cs - 1.0))
 
 
-_CORNER_Z = CORNER * CORNER
-
-
 @njit(cache=True, fastmath=True, error_model="numpy", inline="always")
 def _table_pair(A: float, c: float, u1: float, u2: float) -> tuple:
     """``strip_integral``'s table branch, branch-free: (A^2 [H(|c|/A, u2/A) - H(|c|/A, u1/A)] (mm^2), True) where
@@ -274,8 +271,7 @@ def _table_pair(A: float, c: float, u1: float, u2: float) -> tuple:
     v1 = u1 * r
     v2 = u2 * r
     ok = A > 0.0 and cs < C_MAX and v1 < U_MAX and v2 > -U_MAX
-    simple = ok and v2 <= U_MAX and v1 >= -U_MAX and not (
-        abs(cs - 1.0) < _CORNER_Z and (abs(v1) < _CORNER_Z or abs(v2) < _CORNER_Z))   # ``in_corner``
+    simple = ok and v2 <= U_MAX and v1 >= -U_MAX and not in_corner(cs, v1, v2)
     csc = cs if ok else 0.5
     v1c = min(max(v1, -U_MAX), U_MAX) if ok else 0.0
     v2c = min(max(v2, -U_MAX), U_MAX) if ok else 0.0
@@ -383,8 +379,7 @@ def kernel_matrix_sum(lo: np.ndarray, hi: np.ndarray, a: np.ndarray, xd: np.ndar
     T = np.empty((3, nt))
     T[0], T[1] = ty, txd
     strip_sums(S, 0, ns, T, 0, nt)
-    out = T[2].copy()
-    return out
+    return T[2].copy()
 
 
 def kernel_I(lo: np.ndarray, hi: np.ndarray, a: np.ndarray, xd: np.ndarray,
