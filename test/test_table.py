@@ -17,7 +17,7 @@ from mkpyaw_ros.errors import MkpyawError
 from mkpyaw_ros.geometry import table_kernel as K
 from mkpyaw_ros.geometry.contact_geometry import ContactGeometry, WheelGeometry
 from mkpyaw_ros.geometry.locus import locus_points, normal_angle
-from mkpyaw_ros.geometry.locus_window import rail_block_min, segment_stats, window_scan
+from mkpyaw_ros.geometry.locus_window import RAIL_BLOCK, _blocks_min, rail_block_min, segment_stats, window_scan
 from mkpyaw_ros.geometry.table import (ContactTable, TabulatedGeometry, TableError, TableGrid, cached_table,
                                        table_key)
 from mkpyaw_ros.geometry.track import TrackSetup, WheelsetPose, WheelsetSetup, parse_cant
@@ -302,6 +302,23 @@ def test_vehicle_batch_equals_one_wheelset_at_a_time(s1002):
         with pytest.raises(ValueError):
             b.into(bad, pos, header, k0, k1, perf_counter())
     assert VehicleBatch(hp, []).into(buf, 0, header, 0, 0, perf_counter()) == 0
+
+
+@pytest.mark.parametrize("nr", [1, 2, 17, 33, 800, 6001])
+def test_rail_block_min_gives_the_minimum_over_any_run_of_blocks(nr):
+    """The sparse table of rail_block_min: _blocks_min over blocks ba ... bb is the minimum of the rail table
+    over the nodes ba*RAIL_BLOCK ... (bb + 1)*RAIL_BLOCK (clipped at the table's end), exactly, for every run
+    of a small table and random runs of a large one (the lower bound of window_scan)."""
+    rng = np.random.default_rng(nr)
+    rz = rng.normal(size=nr)
+    rmin = rail_block_min(rz)
+    nb = (nr - 1) // RAIL_BLOCK + 1
+    assert rmin.size % nb == 0 and rmin.size // nb == int(math.log2(nb)) + 1
+    runs = [(a, b) for a in range(nb) for b in range(a, nb)] if nb <= 40 else \
+        [tuple(sorted(rng.integers(0, nb, 2))) for _ in range(2000)] + [(0, nb - 1), (nb - 1, nb - 1)]
+    for ba, bb in runs:
+        want = rz[ba * RAIL_BLOCK:(bb + 1) * RAIL_BLOCK + 1].min()
+        assert _blocks_min(rmin, nb, ba, bb) == want, (ba, bb)
 
 
 @pytest.mark.parametrize("wheel", ["S1002", "measured_wheel_Car7216"])

@@ -9,7 +9,7 @@ Per segment of ``SEGMENT`` consecutive profile points the ranges of y_w, R_w, t 
     z_d0 = y_w l_z + Z_c + R/(1 - l_x^2) (l_x^2 l_z t + l_y S)
 
 (S = sqrt(1 - l_x^2 (1 + t^2))) bounds y_d0 and z_d0 over the segment, and the rail's lowest table node over
-that lateral range (block minima of the rail table, ``rail_block_min``; the linear interpolation between
+that lateral range (minima of blocks of the rail table, ``rail_block_min``; the linear interpolation between
 nodes never lies below its nodes) minus the highest z_d0 bounds dz from below.  ``window_scan`` evaluates
 the segment with the lowest bound first, then every segment whose bound does not exceed the running
 minimum (so the minimum it finds is the exact global one: the bound holds for each point), then every
@@ -61,8 +61,11 @@ def segment_stats(prof: np.ndarray) -> np.ndarray:
 
 
 def rail_block_min(rz: np.ndarray) -> np.ndarray:
-    """Minimum of the rail table z_r over the nodes b*RAIL_BLOCK ... (b + 1)*RAIL_BLOCK (both ends
-    included) of every block b (mm).
+    """Minima of the rail table z_r over blocks of ``RAIL_BLOCK`` nodes, as a sparse table for range minima
+    (mm): row k (of ``n_blocks`` entries, rows one after the other) holds the minimum over the blocks
+    b ... b + 2^k - 1 (fewer at the end), block b being the nodes b*RAIL_BLOCK ... (b + 1)*RAIL_BLOCK (both
+    ends included).  The minimum over any run of blocks is then the smaller of two entries of one row
+    (``_blocks_min``): the same value as the loop over the blocks, in constant time.
 
     Parameters
     ----------
@@ -72,10 +75,27 @@ def rail_block_min(rz: np.ndarray) -> np.ndarray:
     Returns
     -------
     ndarray
-        Block minima (mm).
+        ((floor(log2(n_blocks)) + 1) * n_blocks,) float64, n_blocks = (rz.size - 1) // RAIL_BLOCK + 1.
     """
     nb = (rz.size - 1) // RAIL_BLOCK + 1
-    return np.array([rz[b * RAIL_BLOCK:(b + 1) * RAIL_BLOCK + 1].min() for b in range(nb)])
+    rows = [np.array([rz[b * RAIL_BLOCK:(b + 1) * RAIL_BLOCK + 1].min() for b in range(nb)])]
+    h = 1
+    while 2 * h <= nb:
+        prev = rows[-1]
+        row = prev.copy()
+        row[:nb - h] = np.minimum(prev[:nb - h], prev[h:])
+        rows.append(row)
+        h *= 2
+    return np.concatenate(rows)
+
+
+@njit(cache=True, inline="always")
+def _blocks_min(rmin, nb, ba, bb):
+    """min z_r (mm) over the blocks ba ... bb (0 <= ba <= bb < nb) of the sparse table ``rail_block_min``."""
+    k = 0
+    while (2 << k) <= bb - ba + 1:
+        k += 1
+    return min(rmin[k * nb + ba], rmin[k * nb + bb - (1 << k) + 1])
 
 
 @njit(cache=True, inline="always")
@@ -99,8 +119,10 @@ def _product(alo, ahi, blo, bhi):
 @njit(cache=True)
 def segment_bounds(seg, Y, Zc, phi, psi, r0, rstep, nr, rmin, out):
     """Lower bound of dz (mm) over each segment of ``segment_stats`` into out (+inf: no point of the
-    segment lies over the rail table or has a locus point)."""
+    segment lies over the rail table or has a locus point).  rmin: ``rail_block_min`` of the rail table (nr
+    nodes)."""
     lx, ly, lz, lx2, inv, ylast, invstep = _kernel_frame(phi, psi, r0, rstep, nr)
+    nb = (nr - 1) // RAIL_BLOCK + 1
     cA = inv * lx2 * ly      # y_d0: coefficient of R t
     cB = -inv * lz           # y_d0: coefficient of R S
     cC = inv * lx2 * lz      # z_d0: coefficient of R t
@@ -136,11 +158,7 @@ def segment_bounds(seg, Y, Zc, phi, psi, r0, rstep, nr, rmin, out):
             continue
         ja = int((ylo - r0) * invstep)
         jb = min(int((yhi - r0) * invstep) + 1, nr - 1)
-        zr = np.inf
-        for b in range(ja // RAIL_BLOCK, jb // RAIL_BLOCK + 1):
-            if rmin[b] < zr:
-                zr = rmin[b]
-        out[s] = zr - zhi - BOUND_SLACK_MM
+        out[s] = _blocks_min(rmin, nb, ja // RAIL_BLOCK, jb // RAIL_BLOCK) - zhi - BOUND_SLACK_MM
 
 
 @njit(cache=True, inline="always")
@@ -182,32 +200,47 @@ def window_scan(prof, rz, par, work, seg, rmin, lb, done, fixed_delta, margin, l
             s0 = s
     best = np.inf
     ibest = -1
-    reach = np.inf
-    for phase in range(2):
-        if phase == 1:
-            if not math.isfinite(best):
-                return -1, -1, best, np.inf
-            ct = math.cos(_normal_angle(prof[2, ibest], phi, psi))
-            if not ct > 1e-3:
-                ct = 1e-3
-            d = fixed_delta if fixed_delta > 0.0 else max(-best, 0.0) * ct
-            reach = max(max(d, level), deep * d) / ct + margin
-        for q in range(ns + 1):
-            s = s0 if q == 0 else q - 1
-            if done[s] or lb[s] > (best if phase == 0 else best + reach):    # (a NaN bound: evaluated)
-                continue
-            a, b = int(seg[s, 0]), int(seg[s, 1])
-            locus_range(prof[0], prof[1], prof[2], Y, Zc, phi, psi, r0, rstep, rz, work[0], work[1], work[2],
-                        work[3], a, b)
-            done[s] = 1
-            for i in range(a, b):
-                if work[3, i] < best:
-                    best = work[3, i]
-                    ibest = i
+    p0, p1, p2 = prof[0], prof[1], prof[2]
+    w0, w1, w2, w3 = work[0], work[1], work[2], work[3]
+    # phase 0: the lowest bound first, then every segment whose bound does not exceed the running minimum (one
+    # pass in index order: the minimum only falls, so a segment skipped stays skippable)
+    for q in range(ns + 1):
+        s = s0 if q == 0 else q - 1
+        if done[s] or lb[s] > best:    # (a NaN bound: evaluated)
+            continue
+        a, b = int(seg[s, 0]), int(seg[s, 1])
+        locus_range(p0, p1, p2, Y, Zc, phi, psi, r0, rstep, rz, w0, w1, w2, w3, a, b)
+        done[s] = 1
+        for i in range(a, b):
+            if w3[i] < best:
+                best = w3[i]
+                ibest = i
+    if not math.isfinite(best):
+        return -1, -1, best, np.inf
+    ct = math.cos(_normal_angle(prof[2, ibest], phi, psi))
+    if not ct > 1e-3:
+        ct = 1e-3
+    d = fixed_delta if fixed_delta > 0.0 else max(-best, 0.0) * ct
+    reach = max(max(d, level), deep * d) / ct + margin
+    lim = best + reach
+    # phase 1: every segment whose bound does not exceed min + reach.  best is the global minimum now (every
+    # other segment's bound exceeds it), so the level is fixed: each run of such consecutive segments is
+    # evaluated in one call
+    s = 0
+    while s < ns:
+        if done[s] or lb[s] > lim:
+            s += 1
+            continue
+        e = s + 1
+        while e < ns and not done[e] and not lb[e] > lim:
+            e += 1
+        locus_range(p0, p1, p2, Y, Zc, phi, psi, r0, rstep, rz, w0, w1, w2, w3, int(seg[s, 0]), int(seg[e - 1, 1]))
+        for q in range(s, e):
+            done[q] = 1
+        s = e
     # the first and the last evaluated point with dz <= lim, each searched from its end (the points between
     # them are not visited; the global minimum's point qualifies, so both exist)
-    lim = best + reach
-    return _end_point(seg, done, work[3], lim, False), _end_point(seg, done, work[3], lim, True), best, reach
+    return _end_point(seg, done, w3, lim, False), _end_point(seg, done, w3, lim, True), best, reach
 
 
 @njit(cache=True)
