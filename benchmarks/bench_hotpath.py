@@ -1,7 +1,8 @@
 """Hot-path cost of this tree against a base commit, side by side in one run (ratios).
 
 One wheel INCLUDING geometry, ``contact.solve_wheel(cg.wheel(pose, "right"), model, approach_mm=0.08)``,
-S1002 / 60E1 1:40, one-patch poses (the node's common case) and one two-patch pose, for MKP-YAW and KVM, and
+S1002 / 60E1 1:40, one-patch poses (the node's common case), one two-patch pose and one heavy wheel (the tread
+pose at 0.15 mm: 151 kN), for MKP-YAW and KVM, and
 the node's table hot path per wheel (``HotPath.step`` / 2: "hot-table" the node's default model, "hot-table:mkp-yaw"
 the published one).
 The base commit is exported with ``git archive`` into a temporary directory; one persistent worker process
@@ -27,7 +28,10 @@ import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-CASES = [(3.0, 0.02, "one patch, tread"), (0.0, 0.05, "one patch, yaw 0.05"), (5.25, 0.03, "two patches")]
+#: (Y mm, yaw rad, approach mm below rigid contact, label): the 0.15 mm tread pose is a heavy wheel (151 kN on the
+#: right wheel), whose own approach exceeds the 0.1 mm multi-point threshold (the per-region search goes deeper)
+CASES = [(3.0, 0.02, 0.08, "one patch, tread"), (0.0, 0.05, 0.08, "one patch, yaw 0.05"), (5.25, 0.03, 0.08, "two patches"),
+         (3.0, 0.02, 0.15, "one patch, tread, 0.15 mm")]
 #: "node-default": the model of the tree's default node configuration (engine/config.py DEFAULTS);
 #: "hot-table": that model on the node's table hot path (``HotPath.step`` / 2: per wheel, both wheels in one call,
 #: mode "penetration" at rigid contact + 0.08 mm; the pose must be served in both trees); "hot-table:M": model M
@@ -51,17 +55,17 @@ if hot:
     from mkpyaw_ros.models.hot_path import HotPath
     tg = TabulatedGeometry(cg, cached_table(cg)[0])
     hps = {m: HotPath(tg, name) for m, name in hot.items()}
-for Y, psi, label in cases:
+for Y, psi, dz, label in cases:
     pose = cg.rigid_contact(Y, psi)
     for m in models:
         name = DEFAULTS["model"] if m == "node-default" else m
         if m in hps:
-            P = (pose.lateral_mm, pose.vertical_mm + 0.08, pose.roll_rad, pose.yaw_rad)
+            P = (pose.lateral_mm, pose.vertical_mm + dz, pose.roll_rad, pose.yaw_rad)
             if not hps[m].step(*P):
                 continue
             fn = (lambda P=P, step=hps[m].step: step(*P))
         else:
-            fn = (lambda pose=pose, name=name: solve_wheel(cg.wheel(pose, "right"), name, approach_mm=0.08))
+            fn = (lambda pose=pose, name=name, dz=dz: solve_wheel(cg.wheel(pose, "right"), name, approach_mm=dz))
         fn()
         fns[label + "|" + m] = (fn, n_kvm if m == "kvm" else n_fast, 2.0 if m in hps else 1.0)
 print("READY", flush=True)

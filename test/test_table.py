@@ -157,6 +157,33 @@ def test_approach_beyond_the_threshold_searches_deeper(s1002):
     assert served > 30 and deeper > 0
 
 
+@pytest.mark.parametrize("wheel, dz, Ys", [("S1002", 0.3, np.arange(-6.0, 6.001, 0.5)),
+                                           ("S1002-hollow-0.72", 0.2, np.arange(-3.0, 3.001, 0.5))])
+def test_penetration_beyond_the_threshold_searches_deeper(wheel, dz, Ys):
+    """Mode "penetration" with the wheel dz below rigid contact (its own approach beyond the 0.1 mm threshold):
+    the hot path's analysis searches the contact points within twice that approach in the same pass
+    (``locus.wheel_kernel``'s deep) where the general path searches again (geometry.regions); served poses have
+    the direct path's regions and numbers.  On the worn wheel a second point lies between the threshold and
+    twice the approach on several poses (a search at the threshold alone solves one region there)."""
+    cg = ContactGeometry(wheel, wheel, "60E1", "60E1", TRACK)
+    hp = HotPath(TabulatedGeometry(cg, cached_table(cg)[0]), MODEL)
+    served = two = 0
+    for Y in Ys:
+        for psi in (0.0, 0.02, 0.04):
+            rc = cg.rigid_contact(float(Y), psi)
+            pose = WheelsetPose(float(Y), rc.vertical_mm + dz, rc.roll_rad, psi)
+            if not hp.step(pose.lateral_mm, pose.vertical_mm, pose.roll_rad, pose.yaw_rad):
+                continue
+            served += 1
+            for side in ("left", "right"):
+                r = solve_wheel(cg.wheel(pose, side), MODEL)
+                two += len(r.patches) > 1
+                assert int(hp.result[side][W_NP]) == len(r.patches), (Y, psi, side)
+                assert hp.result[side][W_N] == pytest.approx(r.normal_force_N, rel=1e-4), (Y, psi, side)
+    print(wheel, dz, "mm: served", served, "of", 3 * len(Ys), "; two-patch wheels", two)
+    assert served > 0.8 * 3 * len(Ys) and two > 0
+
+
 def test_per_region_models_agree_with_the_dispatcher():
     """The hot path's own list of region-by-region models is contact.PER_PATCH_PLANE_MODELS among its models."""
     assert PER_REGION_MODELS == PER_PATCH_PLANE_MODELS & {"mkp-yaw-3d", "mkp-yaw", "mkp"}

@@ -222,12 +222,15 @@ def wheel_kernel(prof, rz, par, work, axis, mins, info):
     points, main axis on the uniform grid.  No allocation: results go to preallocated buffers.
 
     prof[3, n]: y_w, R_w, t = tan(delta_w) of the profile points.  rz: rail table.
-    par: (Y, Zc, phi, psi, r0, rstep, dy, threshold, forced[, basin_lo, basin_hi[, span, level]]): forced >= 0
+    par: (Y, Zc, phi, psi, r0, rstep, dy, threshold, forced[, basin_lo, basin_hi[, span, level[, deep]]]): forced >= 0
     puts the origin at that profile index (a contact point in its own plane) and limits the axis to its
     basin of dz: between basin_lo and basin_hi (profile indices) when given (>= 0), else up to the
     nearest maxima of dz on both sides.  span 1 / 2 (the hot path): on a monotone locus only the axis nodes
     that can have f below an approach ``level`` (mm, in the plane) / dz below the absolute ``level`` are
-    built, the others get f = +inf (``_node_span``).
+    built, the others get f = +inf (``_node_span``).  deep > 0 (the hot path's per-region search in mode
+    "penetration"): the further minima are searched within deep x the pose's own approach a = -dz_c cos(theta_c)
+    (mm, in the plane) where a exceeds the threshold, within the threshold otherwise (one pass instead of a
+    second one at the deeper threshold; with threshold = deep x a already it changes nothing).
     work[4, n]: x_d0, y_d0, z_d0, dz.  axis[6, n]: y, x_d, f, R_w, t, y_w on the axis grid
     (first ``info[13]`` columns).  mins[n, 9]: (y_w, x0, y0, z0, dz, t, R_w, index, z_r) of the
     minima (first row the global one; ``info[16]`` rows).  info[17]: see INFO_FIELDS (+ n_minima).
@@ -520,7 +523,10 @@ def _analysis(yw, R, t, xd0, yd0, zd0, dz, phi, psi, dy, threshold, forced, n, i
     if 0 <= k0 < m:
         axis[1, k0] = 0.0
         axis[2, k0] = 0.0
-    # minima: the global one first, then every other local minimum within the threshold
+    # minima: the global one first, then every other local minimum within the threshold (par[13] > 0: within
+    # par[13] x the approach -dzc cos(theta) where that is deeper than the threshold, ``wheel_kernel``)
+    if forced < 0 and par.size > 13 and par[13] > 0.0 and -dzc * ct > threshold:
+        threshold = par[13] * (-dzc * ct)
     mins[0, 0] = ywc
     mins[0, 1] = xc
     mins[0, 2] = yc

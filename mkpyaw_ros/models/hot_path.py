@@ -110,6 +110,9 @@ def _wheel(prof, rz, par, work, axis, mins, info, crop, crop2, sg, R0, h, s_clim
     # the main axis only where f can be below the approach (``locus._node_span``; axis_span False: all of it)
     par[11] = (1.0 if fixed_delta > 0.0 else 2.0) if axis_span else 0.0
     par[12] = fixed_delta if fixed_delta > 0.0 else 0.0      # penetration: f < delta <=> dz < 0
+    # per region in mode "penetration": the minima within twice the pose's own approach where that is deeper
+    # than the threshold, found in the same pass (``locus.wheel_kernel``'s deep; the te below)
+    par[13] = 2.0 if one_region and fixed_delta <= 0.0 else 0.0
     npf = prof.shape[1]
     a, b, reach = _window(prof, rz, par, work, seg, rmin, lb, seg_done, fixed_delta, margin,
                           2.0 if one_region else 0.0)
@@ -134,7 +137,8 @@ def _wheel(prof, rz, par, work, axis, mins, info, crop, crop2, sg, R0, h, s_clim
                 te = threshold if delta <= threshold else 2.0 * delta
                 if te != par[7]:      # the pose's own penetration is deeper than the threshold: search deeper
                     par[7] = te
-                    continue
+                    if par[13] == 0.0:   # (with par[13] = 2 the analysis searched within te already)
+                        continue
             # every node with f < delta and every minimum within te must come from points in the window
             # (every point outside it has dz > min + reach)
             ok = not (sliced and max(delta, te) / ct >= reach)
@@ -255,6 +259,7 @@ def _encode_wheel(buf, pos, side, res, msgs, msg_off, scratch):
 # workspace of the compiled step's temporary arrays (``models.workspace``), comes last and runs to the arena's end
 _PARTS = ("prof", "rz", "par", "work", "axis", "mins", "info", "crop", "seg", "rmin", "lb", "done", "sc", "res",
           "crop2", "ws")
+_N_PAR = 14    # par: the locus / analysis parameters of ``locus.wheel_kernel`` (Y ... level, deep)
 _N_SC = 16     # sc: sg, R0, h, s_climb, flange_angle, P0, dP, nP, F0, dF, nF, w0, wstep, axis_span, margin,
 #                      then the count of the side's runs on the whole profile (RETRY of the window)
 
@@ -274,7 +279,7 @@ _CROP_ROWS = 7   # a cropped axis: y, x_d, f, R_w, t, y_w (``crop_axis``) and R(
 
 
 def _part_shapes(n: int, nr: int, ns: int, nb: int) -> tuple:
-    return ((3, n), (nr,), (13,), (4, n), (6, n + 2), (n, 9), (17,), (_CROP_ROWS, n + 2), (ns, 8), (nb,), (ns,),
+    return ((3, n), (nr,), (_N_PAR,), (4, n), (6, n + 2), (n, 9), (17,), (_CROP_ROWS, n + 2), (ns, 8), (nb,), (ns,),
             (ns,), (_N_SC,), (RES_SIZE,), (_CROP_ROWS, n + 2), (HOT_PATH_WORKSPACE + 1,))
 
 
@@ -301,7 +306,7 @@ def _side(arena, tab, lay, Y, Z, phi, psi, fixed_delta, mp, gl_t, gl_w, leg_T):
     ws = arena[o[15]:]        # the workspace: the last part, to the arena's end
     r = RETRY
     for full in (False, True):
-        r = _wheel(prof, arena[o[1]:o[1] + nr], arena[o[2]:o[2] + 13], work, axis, mins, arena[o[6]:o[6] + 17], crop,
+        r = _wheel(prof, arena[o[1]:o[1] + nr], arena[o[2]:o[2] + _N_PAR], work, axis, mins, arena[o[6]:o[6] + 17], crop,
                    crop2, sc[0], sc[1], sc[2], sc[3], sc[4], tab, sc[5], sc[6], int(sc[7]), sc[8], sc[9], int(sc[10]),
                    sc[11], sc[12], seg, arena[o[9]:o[9] + nb], arena[o[10]:o[10] + ns], arena[o[11]:o[11] + ns],
                    Y, Z, phi, psi, fixed_delta, eps, residual, clip, correction, yaw, xd_scaled, strip_mm, min_strips,
@@ -442,7 +447,7 @@ class HotPath:
             part["prof"][:] = tb.prof
             part["rz"][:] = tb.rail.z_mm
             part["par"][:] = (0.0, 0.0, 0.0, 0.0, tb.rail.y0_start_mm, tb.rail.step_mm, cg.axis_dy_mm,
-                              cg.contact_threshold_mm, -1.0, -1.0, -1.0, 0.0, 0.0)
+                              cg.contact_threshold_mm, -1.0, -1.0, -1.0, 0.0, 0.0, 0.0)
             part["seg"][:] = seg
             part["ws"][0] = 1.0       # models.workspace: the stack top
             part["rmin"][:] = rmin
