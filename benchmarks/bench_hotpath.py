@@ -30,8 +30,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 #: (Y mm, yaw rad, approach mm below rigid contact, label): the 0.15 mm tread pose is a heavy wheel (151 kN on the
 #: right wheel), whose own approach exceeds the 0.1 mm multi-point threshold (the per-region search goes deeper)
-CASES = [(3.0, 0.02, 0.08, "one patch, tread"), (0.0, 0.05, 0.08, "one patch, yaw 0.05"), (5.25, 0.03, 0.08, "two patches"),
-         (3.0, 0.02, 0.15, "one patch, tread, 0.15 mm")]
+CASES = [(3.0, 0.02, 0.08, "one patch, tread"), (0.0, 0.05, 0.08, "one patch, yaw 0.05"),
+         (5.25, 0.03, 0.08, "two patches"), (3.0, 0.02, 0.15, "one patch, tread, 0.15 mm")]
 #: "node-default": the model of the tree's default node configuration (engine/config.py DEFAULTS);
 #: "hot-table": that model on the node's table hot path (``HotPath.step`` / 2: per wheel, both wheels in one call,
 #: mode "penetration" at rigid contact + 0.08 mm; the pose must be served in both trees); "hot-table:M": model M

@@ -38,7 +38,7 @@ from typing import Any, Optional
 import numpy as np
 from numba import njit
 
-from ..geometry.locus import wheel_analysis
+from ..geometry.locus import INFO_FIELDS, wheel_analysis
 from ..geometry.locus_window import fill_range, rail_block_min, segment_stats, window_scan
 from ..geometry.table_kernel import cell_weights
 from .hot_plane import (FALLBACK, MAX_PATCHES, N_PATCH, N_WHEEL, RES_SIZE, W_APPROACH, W_FX, W_FY, W_FZ, W_MSG, W_N,
@@ -255,11 +255,13 @@ def _encode_wheel(buf, pos, side, res, msgs, msg_off, scratch):
 
 # the per-side state of HotPath in ONE float64 array (one argument to unbox per call instead of ~25: the
 # dispatch cost per wheelset fell from ~7 us): the parts in this order, their offsets then the sizes
-# n, nr, ns, nb (profile points, rail nodes, segments, rail blocks) in the int64 array ``lay``; "ws", the
-# workspace of the compiled step's temporary arrays (``models.workspace``), comes last and runs to the arena's end
+# n, nr, ns, nb (profile points, rail nodes, segments, entries of the rail's block-minimum table) in the int64
+# array ``lay``; "ws", the workspace of the compiled step's temporary arrays (``models.workspace``), comes last and
+# runs to the arena's end
 _PARTS = ("prof", "rz", "par", "work", "axis", "mins", "info", "crop", "seg", "rmin", "lb", "done", "sc", "res",
           "crop2", "ws")
 _N_PAR = 14    # par: the locus / analysis parameters of ``locus.wheel_kernel`` (Y ... level, deep)
+_N_INFO = len(INFO_FIELDS)   # info: ``locus.wheel_kernel``'s
 _N_SC = 16     # sc: sg, R0, h, s_climb, flange_angle, P0, dP, nP, F0, dF, nF, w0, wstep, axis_span, margin,
 #                      then the count of the side's runs on the whole profile (RETRY of the window)
 
@@ -279,8 +281,8 @@ _CROP_ROWS = 7   # a cropped axis: y, x_d, f, R_w, t, y_w (``crop_axis``) and R(
 
 
 def _part_shapes(n: int, nr: int, ns: int, nb: int) -> tuple:
-    return ((3, n), (nr,), (_N_PAR,), (4, n), (6, n + 2), (n, 9), (17,), (_CROP_ROWS, n + 2), (ns, 8), (nb,), (ns,),
-            (ns,), (_N_SC,), (RES_SIZE,), (_CROP_ROWS, n + 2), (HOT_PATH_WORKSPACE + 1,))
+    return ((3, n), (nr,), (_N_PAR,), (4, n), (6, n + 2), (n, 9), (_N_INFO,), (_CROP_ROWS, n + 2), (ns, 8), (nb,),
+            (ns,), (ns,), (_N_SC,), (RES_SIZE,), (_CROP_ROWS, n + 2), (HOT_PATH_WORKSPACE + 1,))
 
 
 @njit(cache=True)
@@ -306,9 +308,10 @@ def _side(arena, tab, lay, Y, Z, phi, psi, fixed_delta, mp, gl_t, gl_w, leg_T):
     ws = arena[o[15]:]        # the workspace: the last part, to the arena's end
     r = RETRY
     for full in (False, True):
-        r = _wheel(prof, arena[o[1]:o[1] + nr], arena[o[2]:o[2] + _N_PAR], work, axis, mins, arena[o[6]:o[6] + 17], crop,
-                   crop2, sc[0], sc[1], sc[2], sc[3], sc[4], tab, sc[5], sc[6], int(sc[7]), sc[8], sc[9], int(sc[10]),
-                   sc[11], sc[12], seg, arena[o[9]:o[9] + nb], arena[o[10]:o[10] + ns], arena[o[11]:o[11] + ns],
+        r = _wheel(prof, arena[o[1]:o[1] + nr], arena[o[2]:o[2] + _N_PAR], work, axis, mins,
+                   arena[o[6]:o[6] + _N_INFO], crop, crop2, sc[0], sc[1], sc[2], sc[3], sc[4], tab, sc[5], sc[6],
+                   int(sc[7]), sc[8], sc[9], int(sc[10]), sc[11], sc[12], seg, arena[o[9]:o[9] + nb],
+                   arena[o[10]:o[10] + ns], arena[o[11]:o[11] + ns],
                    Y, Z, phi, psi, fixed_delta, eps, residual, clip, correction, yaw, xd_scaled, strip_mm, min_strips,
                    max_strips, coupled, order, gl_t, gl_w, leg_T, E_star, prominence,
                    merge_mm, gap3d, one_region, threshold, min_prominence, sc[13] != 0.0, sc[14], full, ws,
