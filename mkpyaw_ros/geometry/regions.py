@@ -20,7 +20,8 @@ import numpy as np
 
 from . import locus as _locus
 
-__all__ = ["COMBINE_MM", "COMBINE_GAP_ERROR", "SEPARATE_MM", "SIMILAR_GAP_ERROR", "TURN_MIN_RAD", "TURN_FULL_RAD",
+__all__ = ["COMBINE_MM", "COMBINE_GAP_ERROR", "SEPARATE_MM", "SIMILAR_GAP_ERROR", "REGION_DEPTH", "TURN_MIN_RAD",
+           "TURN_FULL_RAD",
            "plane_gap_error", "point_geometries", "regions", "region_approach_mm", "weighted_plane"]
 
 # when two contact regions are solved as one (in one plane, interacting elastically); docs/geometry.md,
@@ -29,6 +30,9 @@ COMBINE_MM = 4.0          # interpenetration zones closer than this (mm) are one
 COMBINE_GAP_ERROR = 0.05  # ... if one plane changes neither's planar gap by more than this (cos ratio)
 SEPARATE_MM = 8.0         # farther than this (mm): always separate (CONTACT's D_SEP)
 SIMILAR_GAP_ERROR = 0.005  # in between: one when one plane serves both to this (angles within ~0.1 rad)
+#: where O's approach exceeds the multi-point threshold, the contact points are searched within this multiple of
+#: it (the separation a region may have and still interpenetrate at that approach of O; the hot path's too)
+REGION_DEPTH = 2.0
 TURN_MIN_RAD = 0.02       # weighted_planes: turn a region's plane only when the weighted angle differs more,
 TURN_FULL_RAD = 0.05      # fully from this difference on (linear in between: continuous in the approach)
 
@@ -253,12 +257,11 @@ def _zone_index(w, approach_mm: float, points: list[int]) -> dict[int, int]:
 
 
 def _deeper(w, approach_mm: float):
-    """This pose's geometry with the contact points searched up to twice ``approach_mm`` (the
-    separation a region may have and still interpenetrate at that approach of O)."""
+    """This pose's geometry with the contact points searched up to REGION_DEPTH x ``approach_mm``."""
     if w._parent is None:
         raise ValueError("regions: the approach exceeds the multi-point threshold and this WheelGeometry "
                          "was copied without its ContactGeometry (the deeper points cannot be searched)")
-    g = w._parent._wheel(w.pose, w.side, -1, None, threshold_mm=2.0 * approach_mm)
+    g = w._parent._wheel(w.pose, w.side, -1, None, threshold_mm=REGION_DEPTH * approach_mm)
     return g
 
 

@@ -40,6 +40,7 @@ from numba import njit
 
 from ..geometry.locus import INFO_FIELDS, wheel_analysis
 from ..geometry.locus_window import fill_range, rail_block_min, segment_stats, window_scan
+from ..geometry.regions import REGION_DEPTH
 from ..geometry.table_kernel import cell_weights
 from .hot_plane import (FALLBACK, MAX_PATCHES, N_PATCH, N_WHEEL, RES_SIZE, W_APPROACH, W_FX, W_FY, W_FZ, W_MSG, W_N,
                         W_NP, W_PMAX, W_STATUS, _NO, crop_axis, solve_plane, totals)
@@ -105,17 +106,17 @@ def _wheel(prof, rz, par, work, axis, mins, info, crop, crop2, sg, R0, h, s_clim
     par[1] = Zc
     par[2] = phik
     par[3] = psik
-    par[7] = 2.0 * fixed_delta if one_region and fixed_delta > threshold else threshold
+    par[7] = REGION_DEPTH * fixed_delta if one_region and fixed_delta > threshold else threshold
     par[8] = -1.0
     # the main axis only where f can be below the approach (``locus._node_span``; axis_span False: all of it)
     par[11] = (1.0 if fixed_delta > 0.0 else 2.0) if axis_span else 0.0
     par[12] = fixed_delta if fixed_delta > 0.0 else 0.0      # penetration: f < delta <=> dz < 0
-    # per region in mode "penetration": the minima within twice the pose's own approach where that is deeper
-    # than the threshold, found in the same pass (``locus.wheel_kernel``'s deep; the te below)
-    par[13] = 2.0 if one_region and fixed_delta <= 0.0 else 0.0
+    # per region in mode "penetration": the minima within REGION_DEPTH x the pose's own approach where that is
+    # deeper than the threshold, found in the analysis itself (``locus.wheel_kernel``'s deep; the te below)
+    par[13] = REGION_DEPTH if one_region and fixed_delta <= 0.0 else 0.0
     npf = prof.shape[1]
     a, b, reach = _window(prof, rz, par, work, seg, rmin, lb, seg_done, fixed_delta, margin,
-                          2.0 if one_region else 0.0)
+                          REGION_DEPTH if one_region else 0.0)
     if full:
         a, b = 0, npf
     done = sliced = False
@@ -134,11 +135,10 @@ def _wheel(prof, rz, par, work, axis, mins, info, crop, crop2, sg, R0, h, s_clim
             delta = fixed_delta if fixed_delta > 0.0 else -dzc * ct
             te = 0.0
             if one_region:
-                te = threshold if delta <= threshold else 2.0 * delta
-                if te != par[7]:      # the pose's own penetration is deeper than the threshold: search deeper
-                    par[7] = te
-                    if par[13] == 0.0:   # (with par[13] = 2 the analysis searched within te already)
-                        continue
+                # the analysis searched the minima within te already: par[7] with a prescribed approach, par[13]
+                # in mode penetration (kept in par[7] for the region rules' analyses below)
+                te = threshold if delta <= threshold else REGION_DEPTH * delta
+                par[7] = te
             # every node with f < delta and every minimum within te must come from points in the window
             # (every point outside it has dz > min + reach)
             ok = not (sliced and max(delta, te) / ct >= reach)
